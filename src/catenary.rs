@@ -1,0 +1,513 @@
+//! One elastic catenary element's equations, and nothing else (paper Eqs. 1-10).
+//!
+//! Frame and signs (paper Fig. 2): the element runs from its anchor (s = 0) to its fairlead
+//! (s = L). `l` >= 0 is the horizontal span and `h` the signed vertical span (fairlead height
+//! above the anchor, negative when the fairlead is below it). `H` >= 0 is the horizontal force
+//! the line applies to the fairlead (towards the anchor); `V` is the vertical force the line
+//! applies to the fairlead, positive downwards. At the anchor, `HA` pulls towards the fairlead
+//! and `VA` > 0 pulls the anchor up. All forces in N, lengths in m, `W` in N/m (submerged
+//! weight; negative for a buoyant line), `EA` in N.
+//!
+//! The suspended equations (Eqs. 3a, 3b) are written as divided differences of the forces, so
+//! they hold without a division by `W`: for heavy, weightless (W = 0) and buoyant (W < 0) lines
+//! alike, and without cancellation when `H` is tiny (near-vertical lines) or large (flat lines).
+#![allow(non_snake_case)]
+
+/// The properties of one element that its equations need.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LineProperties {
+    /// Unstretched length L [m].
+    pub L: f64,
+    /// Axial stiffness EA [N].
+    pub EA: f64,
+    /// Submerged weight per unit length W [N/m]; negative for a buoyant line.
+    pub W: f64,
+    /// Seabed friction coefficient C_B [-]; used only when the anchor is on the seabed.
+    pub CB: f64,
+    /// Whether the anchor lies on the seabed, so that the line can rest on it (Eqs. 6-10).
+    pub anchor_on_seabed: bool,
+}
+
+impl LineProperties {
+    /// Whether part of the line can rest on the seabed: the anchor is on it and the line sinks.
+    pub fn contact_possible(&self) -> bool {
+        self.anchor_on_seabed && self.W > 0.0
+    }
+}
+
+/// How the element hangs at its solution.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Regime {
+    /// Suspended between its ends, off the seabed (Eqs. 3a, 3b).
+    FullySuspended,
+    /// Part of the line rests on the seabed, no friction (Eqs. 8a, 8b with C_B = 0).
+    SeabedContact,
+    /// On the seabed with friction, the whole seabed part in tension: H_A > 0 (Eq. 9, mu = 0).
+    SeabedFrictionAnchorTensioned,
+    /// On the seabed with friction, a friction-free zone near the anchor: gamma > 0, H_A = 0.
+    SeabedFrictionAnchorSlack,
+    /// l = 0, the line is straight and vertical, in tension over its whole length.
+    VerticalTaut,
+    /// l = 0, the anchor is off the seabed and the line hangs in a fold below the higher end.
+    VerticalFolded,
+    /// l = 0, the anchor is on the seabed: the line hangs vertically, the rest lies on the seabed.
+    VerticalOnSeabed,
+    /// l > 0, but the line is longer than it can hang: the limit H = 0, V = the weight of the
+    /// hanging part; the rest lies slack on the seabed in no defined shape.
+    SlackLimit,
+    /// A weightless line (W = 0) whose chord is no longer than L: no tension at all.
+    WeightlessSlack,
+}
+
+impl Regime {
+    /// A short description in words.
+    pub fn describe(self) -> &'static str {
+        match self {
+            Regime::FullySuspended => "fully suspended",
+            Regime::SeabedContact => "seabed contact",
+            Regime::SeabedFrictionAnchorTensioned => {
+                "seabed contact, friction, anchor tension > 0 (whole seabed length in tension)"
+            }
+            Regime::SeabedFrictionAnchorSlack => {
+                "seabed contact, friction, anchor tension = 0 (friction-free zone gamma > 0)"
+            }
+            Regime::VerticalTaut => "vertical taut",
+            Regime::VerticalFolded => "vertical, folded (hangs below the higher end)",
+            Regime::VerticalOnSeabed => "vertical, rest of line on seabed",
+            Regime::SlackLimit => "slack limit: longer than it can hang (H = 0)",
+            Regime::WeightlessSlack => "weightless and slack (chord <= L)",
+        }
+    }
+
+    /// A stable identifier for machine-readable output.
+    pub fn id(self) -> &'static str {
+        match self {
+            Regime::FullySuspended => "suspended",
+            Regime::SeabedContact => "seabed_contact",
+            Regime::SeabedFrictionAnchorTensioned => "seabed_friction_anchor_tensioned",
+            Regime::SeabedFrictionAnchorSlack => "seabed_friction_anchor_slack",
+            Regime::VerticalTaut => "vertical_taut",
+            Regime::VerticalFolded => "vertical_folded",
+            Regime::VerticalOnSeabed => "vertical_on_seabed",
+            Regime::SlackLimit => "slack_limit",
+            Regime::WeightlessSlack => "weightless_slack",
+        }
+    }
+}
+
+impl std::fmt::Display for Regime {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.describe())
+    }
+}
+
+/// The spans produced by fairlead forces (H, V), and their flexibility
+/// [[dl/dH, dl/dV], [dh/dH, dh/dV]] [m/N].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Spans {
+    /// Horizontal span l [m].
+    pub l: f64,
+    /// Vertical span h [m].
+    pub h: f64,
+    /// Flexibility matrix [m/N].
+    pub flexibility: [[f64; 2]; 2],
+}
+
+/// asinh(x)/x, equal to 1 at x = 0.
+fn asinh_over(x: f64) -> f64 {
+    if x == 0.0 {
+        1.0
+    } else {
+        x.asinh() / x
+    }
+}
+
+/// psi(x) = asinh(x) - x / sqrt(1 + x^2), by its series for small |x| where the two terms cancel.
+fn psi(x: f64) -> f64 {
+    if x.abs() < 1e-2 {
+        let x2 = x * x;
+        x * x2 * (1.0 / 3.0 - x2 * (3.0 / 10.0 - x2 * (15.0 / 56.0)))
+    } else {
+        x.asinh() - x / (1.0 + x * x).sqrt()
+    }
+}
+
+/// Divided difference of psi over [b, a] (dimensionless arguments), by series when both are small.
+fn psi_divided_difference(a: f64, b: f64) -> Option<f64> {
+    if a.abs() < 1e-2 && b.abs() < 1e-2 {
+        // psi = x^3/3 - 3x^5/10 + 15x^7/56 + O(x^9); (a^n - b^n)/(a - b) summed exactly.
+        let d3 = a * a + a * b + b * b;
+        let (a2, b2) = (a * a, b * b);
+        let d5 = a2 * a2 + a2 * b2 + b2 * b2 + a * b * (a2 + b2);
+        let d7 = a2 * a2 * a2
+            + b2 * b2 * b2
+            + a * b * (a2 * a2 + b2 * b2)
+            + a2 * b2 * (a2 + b2)
+            + a * b * a2 * b2;
+        Some(d3 / 3.0 - 3.0 * d5 / 10.0 + 15.0 * d7 / 56.0)
+    } else {
+        None
+    }
+}
+
+/// Divided difference of asinh(x/H) over x in [VA, V]: (asinh(V/H) - asinh(VA/H)) / (V - VA)
+/// [1/N]. `Tf` = hypot(H, V), `Ta` = hypot(H, VA). H > 0.
+fn asinh_divided_difference(H: f64, V: f64, VA: f64, Tf: f64, Ta: f64) -> f64 {
+    if V * VA > 0.0 {
+        // Same sign: asinh(v) - asinh(va) = asinh(D), D = (V^2 - VA^2) / (V Ta + VA Tf).
+        let q = (V + VA) / (V * Ta + VA * Tf);
+        asinh_over((V - VA) * q) * q
+    } else if V != VA {
+        // Opposite signs (or one zero): the two terms add, nothing cancels.
+        ((V / H).asinh() - (VA / H).asinh()) / (V - VA)
+    } else {
+        1.0 / H
+    }
+}
+
+/// Divided difference of x / sqrt(H^2 + x^2) over x in [VA, V] [1/N].
+fn direction_divided_difference(H: f64, V: f64, VA: f64, Tf: f64, Ta: f64) -> f64 {
+    if V * VA > 0.0 {
+        H * H * (V + VA) / ((V * Ta + VA * Tf) * Tf * Ta)
+    } else if V != VA {
+        (V / Tf - VA / Ta) / (V - VA)
+    } else {
+        1.0 / H
+    }
+}
+
+/// Eqs. 3a and 3b: the spans of a fully suspended element with fairlead forces (H, V), H > 0,
+/// and their flexibility (analytic; symmetric).
+pub fn suspended(H: f64, V: f64, p: &LineProperties) -> Spans {
+    let L = p.L;
+    let VA = V - p.W * L; // Eq. 2b
+    let Tf = H.hypot(V);
+    let Ta = H.hypot(VA);
+    let G = asinh_divided_difference(H, V, VA, Tf, Ta);
+    let Vsum = V + VA;
+    // Eq. 3a: l = (H/W)[asinh(V/H) - asinh(VA/H)] + H L/EA, with W = (V - VA)/L.
+    let l = H * L * G + H * L / p.EA;
+    // Eq. 3b: h = (Tf - Ta)/W + (V L - W L^2/2)/EA, with Tf - Ta = (V - VA)(V + VA)/(Tf + Ta).
+    let h = L * Vsum / (Tf + Ta) + L * Vsum / (2.0 * p.EA);
+    let G_minus_P = psi_divided_difference(V / H, VA / H)
+        .map(|d| d / H)
+        .unwrap_or_else(|| G - direction_divided_difference(H, V, VA, Tf, Ta));
+    let P = G - G_minus_P;
+    let dl_dH = L * G_minus_P + L / p.EA;
+    let dl_dV = -H * L * Vsum / (Tf * Ta * (Tf + Ta));
+    let dh_dV = L * P + L / p.EA;
+    Spans {
+        l,
+        h,
+        flexibility: [[dl_dH, dl_dV], [dl_dV, dh_dV]],
+    }
+}
+
+/// The seabed friction term of Eq. 8a and its derivatives (d/dH, d/dV), for a line with
+/// `LB` = L - V/W on the seabed. Eq. 9 decides whether a friction-free zone exists.
+fn friction_term(H: f64, LB: f64, p: &LineProperties) -> (f64, f64, f64) {
+    if p.CB <= 0.0 {
+        return (0.0, 0.0, 0.0);
+    }
+    let cbw = p.CB * p.W;
+    let gamma = LB - H / cbw; // Eq. 7: gamma = L_B - H/(C_B W)
+    if gamma > 0.0 {
+        // mu = gamma: (C_B W / 2EA)(gamma^2 - LB^2) = -H (gamma + LB) / (2 EA)
+        (
+            -H * (gamma + LB) / (2.0 * p.EA),
+            -gamma / p.EA,
+            H / (p.EA * p.W),
+        )
+    } else {
+        // mu = 0: the whole seabed part is in tension.
+        (-cbw * LB * LB / (2.0 * p.EA), 0.0, p.CB * LB / p.EA)
+    }
+}
+
+/// Eqs. 8a and 8b: the spans of an element resting on the seabed over L_B = L - V/W, with
+/// fairlead forces H > 0 and 0 <= V <= W L, and their flexibility (not symmetric with friction).
+pub fn seabed_contact(H: f64, V: f64, p: &LineProperties) -> Spans {
+    let W = p.W;
+    let LB = p.L - V / W;
+    let Tf = H.hypot(V);
+    let (friction, dfriction_dH, dfriction_dV) = friction_term(H, LB, p);
+    let x = V / H;
+    // Eq. 8a
+    let l = LB + H * x.asinh() / W + H * p.L / p.EA + friction;
+    // Eq. 8b, with sqrt(1 + (V/H)^2) - 1 = V^2 / (H (Tf + H)).
+    let h = V * V / (W * (Tf + H)) + V * V / (2.0 * p.EA * W);
+    let rise = -V * V / (W * Tf * (Tf + H)); // d/dH of the suspended part's height
+    let dl_dH = psi(x) / W + p.L / p.EA + dfriction_dH;
+    let dl_dV = rise + dfriction_dV;
+    let dh_dV = V / (W * Tf) + V / (p.EA * W);
+    Spans {
+        l,
+        h,
+        flexibility: [[dl_dH, dl_dV], [rise, dh_dV]],
+    }
+}
+
+/// The spans for fairlead forces (H, V), choosing Eqs. 8 when the line would rest on the seabed
+/// (its anchor is on the seabed, W > 0 and V < W L) and Eqs. 3 otherwise. The two agree, with
+/// their first derivatives, at touchdown (V = W L).
+pub fn spans(H: f64, V: f64, p: &LineProperties) -> Spans {
+    if p.contact_possible() && V < p.W * p.L {
+        seabed_contact(H, V, p)
+    } else {
+        suspended(H, V, p)
+    }
+}
+
+/// The length of a vertical line hanging from a fairlead `h` above the seabed with no
+/// horizontal force: L_h + W L_h^2 / (2 EA) = h [m] (Eq. 8b at H = 0, V = W L_h).
+pub fn hanging_length(h: f64, W: f64, EA: f64) -> f64 {
+    2.0 * h / (1.0 + (1.0 + 2.0 * W * h / EA).sqrt())
+}
+
+/// One point of the line's profile in the element frame.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct ProfilePoint {
+    /// Unstretched arc length from the anchor s [m].
+    pub s: f64,
+    /// Horizontal distance from the anchor x(s) [m].
+    pub x: f64,
+    /// Height above the anchor z(s) [m].
+    pub z: f64,
+    /// Effective tension T_e(s) [N].
+    pub T: f64,
+}
+
+/// The profile at arc length `s` in [0, L] of an element with fairlead forces (H, V) in
+/// `regime`; `l` is the element's horizontal span (used only for the slack-limit shape).
+pub fn profile_point(
+    H: f64,
+    V: f64,
+    regime: Regime,
+    p: &LineProperties,
+    l: f64,
+    s: f64,
+) -> ProfilePoint {
+    let s = s.clamp(0.0, p.L);
+    let W = p.W;
+    match regime {
+        Regime::SeabedContact
+        | Regime::SeabedFrictionAnchorTensioned
+        | Regime::SeabedFrictionAnchorSlack => seabed_profile(H, V, p, s),
+        Regime::VerticalOnSeabed | Regime::SlackLimit => {
+            // The hanging part is vertical at x = l; the rest lies on the seabed without
+            // tension, laid out evenly between the anchor and the fairlead's foot.
+            let LB = p.L - V / W;
+            if s <= LB {
+                let x = if LB > 0.0 { l * s / LB } else { 0.0 };
+                ProfilePoint {
+                    s,
+                    x,
+                    z: 0.0,
+                    T: 0.0,
+                }
+            } else {
+                let u = s - LB; // hanging length below s
+                let Ts = W * u;
+                ProfilePoint {
+                    s,
+                    x: l,
+                    z: u + W * u * u / (2.0 * p.EA),
+                    T: Ts,
+                }
+            }
+        }
+        Regime::WeightlessSlack => ProfilePoint {
+            s,
+            x: l * s / p.L,
+            z: 0.0,
+            T: 0.0,
+        },
+        _ => suspended_profile(H, V, p, s),
+    }
+}
+
+/// Eqs. 1a, 1b and 4 (also their H -> 0 limit for vertical lines).
+fn suspended_profile(H: f64, V: f64, p: &LineProperties, s: f64) -> ProfilePoint {
+    let VA = V - p.W * p.L;
+    let Vs = VA + p.W * s;
+    let Ts = H.hypot(Vs);
+    let Ta = H.hypot(VA);
+    let stretch_z = (VA * s + p.W * s * s / 2.0) / p.EA;
+    if H > 0.0 {
+        let G = asinh_divided_difference(H, Vs, VA, Ts, Ta);
+        ProfilePoint {
+            s,
+            x: H * s * G + H * s / p.EA,
+            z: s * (Vs + VA) / (Ts + Ta) + stretch_z,
+            T: Ts,
+        }
+    } else {
+        let direction = if Ts + Ta > 0.0 {
+            (Vs + VA) / (Ts + Ta)
+        } else {
+            0.0
+        };
+        ProfilePoint {
+            s,
+            x: 0.0,
+            z: s * direction + stretch_z,
+            T: Ts,
+        }
+    }
+}
+
+/// Eqs. 6a, 6b and 10.
+fn seabed_profile(H: f64, V: f64, p: &LineProperties, s: f64) -> ProfilePoint {
+    let W = p.W;
+    let EA = p.EA;
+    let LB = p.L - V / W;
+    let cbw = p.CB * W;
+    let (gamma, lambda) = if cbw > 0.0 {
+        let gamma = LB - H / cbw;
+        (gamma, gamma.max(0.0)) // Eq. 7
+    } else {
+        (f64::NEG_INFINITY, 0.0)
+    };
+    if s <= LB {
+        // On the seabed: stretched by the tension that friction leaves (Eq. 6a, first rows).
+        let stretch = if cbw <= 0.0 {
+            H * s / EA
+        } else if s <= gamma {
+            0.0
+        } else {
+            cbw / (2.0 * EA) * (s * s - 2.0 * s * gamma + gamma * lambda)
+        };
+        let T = if cbw > 0.0 {
+            (H + cbw * (s - LB)).max(0.0)
+        } else {
+            H
+        };
+        ProfilePoint {
+            s,
+            x: s + stretch,
+            z: 0.0,
+            T,
+        }
+    } else {
+        let u = s - LB;
+        let Ts = H.hypot(W * u);
+        let friction = if cbw > 0.0 {
+            cbw / (2.0 * EA) * (lambda * gamma - LB * LB)
+        } else {
+            0.0
+        };
+        ProfilePoint {
+            s,
+            x: LB + H / W * (W * u / H).asinh() + H * s / EA + friction,
+            z: W * u * u / (Ts + H) + W * u * u / (2.0 * EA),
+            T: Ts,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn fd_flexibility(H: f64, V: f64, p: &LineProperties) -> [[f64; 2]; 2] {
+        let (dH, dV) = (1e-6 * H, 1e-6 * V.abs().max(H));
+        let a = spans(H + dH, V, p);
+        let b = spans(H - dH, V, p);
+        let c = spans(H, V + dV, p);
+        let d = spans(H, V - dV, p);
+        [
+            [(a.l - b.l) / (2.0 * dH), (c.l - d.l) / (2.0 * dV)],
+            [(a.h - b.h) / (2.0 * dH), (c.h - d.h) / (2.0 * dV)],
+        ]
+    }
+
+    fn assert_close(a: [[f64; 2]; 2], b: [[f64; 2]; 2], tol: f64) {
+        let norm = b.iter().flatten().map(|x| x * x).sum::<f64>().sqrt();
+        let diff = a
+            .iter()
+            .flatten()
+            .zip(b.iter().flatten())
+            .map(|(x, y)| (x - y) * (x - y))
+            .sum::<f64>()
+            .sqrt();
+        assert!(diff <= tol * norm, "{a:?} vs {b:?}: {}", diff / norm);
+    }
+
+    #[test]
+    fn flexibility_matches_finite_differences_in_each_regime() {
+        let base = LineProperties {
+            L: 900.0,
+            EA: 2e9,
+            W: 800.0,
+            CB: 0.0,
+            anchor_on_seabed: true,
+        };
+        let cases = [
+            (2e5, 8e5, base),                                  // suspended
+            (2e5, 3e5, base),                                  // contact, CB = 0
+            (1e5, 3e5, LineProperties { CB: 1.0, ..base }),    // friction-free zone
+            (2e6, 3e5, LineProperties { CB: 0.1, ..base }),    // whole seabed in tension
+            (2e4, -3e4, LineProperties { W: -100.0, ..base }), // buoyant
+            (2e4, 1e3, LineProperties { W: 0.0, ..base }),     // weightless
+            (
+                1e-3,
+                5e5,
+                LineProperties {
+                    anchor_on_seabed: false,
+                    ..base
+                },
+            ), // near vertical
+            (
+                1e7,
+                1e3,
+                LineProperties {
+                    anchor_on_seabed: false,
+                    W: 1.0,
+                    ..base
+                },
+            ), // flat
+        ];
+        for (H, V, p) in cases {
+            assert_close(spans(H, V, &p).flexibility, fd_flexibility(H, V, &p), 1e-6);
+        }
+    }
+
+    #[test]
+    fn suspended_and_contact_agree_at_touchdown() {
+        let p = LineProperties {
+            L: 902.2,
+            EA: 384.243e6,
+            W: 698.0945,
+            CB: 0.5,
+            anchor_on_seabed: true,
+        };
+        let (H, V) = (7e5, p.W * p.L);
+        let a = suspended(H, V, &p);
+        let b = seabed_contact(H, V, &p);
+        assert!((a.l - b.l).abs() < 1e-9 && (a.h - b.h).abs() < 1e-9);
+        assert_close(a.flexibility, b.flexibility, 1e-9);
+    }
+
+    #[test]
+    fn profile_ends_at_the_spans() {
+        let p = LineProperties {
+            L: 902.2,
+            EA: 384.243e6,
+            W: 698.0945,
+            CB: 1.0,
+            anchor_on_seabed: true,
+        };
+        for (H, V) in [(7e5, 5e5), (1e5, 2e5), (1e6, 7e5)] {
+            let sp = spans(H, V, &p);
+            let regime = if V < p.W * p.L {
+                Regime::SeabedFrictionAnchorSlack // any contact regime uses Eqs. 6
+            } else {
+                Regime::FullySuspended
+            };
+            let end = profile_point(H, V, regime, &p, sp.l, p.L);
+            assert!((end.x - sp.l).abs() < 1e-9 * p.L, "{} vs {}", end.x, sp.l);
+            assert!((end.z - sp.h).abs() < 1e-9 * p.L, "{} vs {}", end.z, sp.h);
+            assert!((end.T - H.hypot(V)).abs() < 1e-9 * H.hypot(V));
+        }
+    }
+}

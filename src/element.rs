@@ -1,0 +1,640 @@
+//! The inner solve of one element: spans (l, h) -> fairlead and anchor forces, the length on
+//! the seabed, the regime, and the fairlead stiffness. Newton on Eqs. 3 / 8 with the analytic
+//! Jacobian, globalised by a backtracking line search, warm-startable; closed forms where the
+//! equations degenerate (l = 0, a line lying flat on the seabed, a weightless line, the slack
+//! limit).
+#![allow(non_snake_case)]
+
+use crate::catenary::{self, hanging_length, LineProperties, Regime};
+
+/// Settings of the element's Newton iteration.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ElementOptions {
+    /// Convergence: the Newton correction must be below this, relative to the forces
+    /// (|dH| <= tol H and |dV| <= tol max(|V|, |V_A|, H)) [-].
+    pub tolerance: f64,
+    /// At most this many Newton iterations (each one evaluation of Eqs. 3 or 8).
+    pub max_iterations: usize,
+}
+
+impl Default for ElementOptions {
+    fn default() -> Self {
+        ElementOptions {
+            tolerance: 1e-10,
+            max_iterations: 100,
+        }
+    }
+}
+
+/// What went wrong in one element. Every variant names the numbers that say why.
+#[derive(Debug, Clone, PartialEq)]
+pub enum ElementError {
+    /// An input is NaN or infinite.
+    NonFinite { name: &'static str, value: f64 },
+    /// An input that must be positive is not (unstretched length, axial stiffness).
+    NotPositive { name: &'static str, value: f64 },
+    /// The horizontal span is negative.
+    NegativeHorizontalSpan { l: f64 },
+    /// The seabed friction coefficient is negative.
+    NegativeFriction { CB: f64 },
+    /// The anchor is on the seabed and the fairlead is below it.
+    FairleadBelowSeabed { h: f64 },
+    /// A bad tolerance or iteration count.
+    BadOptions {
+        tolerance: f64,
+        max_iterations: usize,
+    },
+    /// Newton did not converge.
+    NoConvergence {
+        iterations: usize,
+        /// The last Newton correction relative to the forces [-].
+        residual: f64,
+        /// The last iterate [N].
+        H: f64,
+        V: f64,
+        l: f64,
+        h: f64,
+        L: f64,
+    },
+}
+
+impl std::fmt::Display for ElementError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            ElementError::NonFinite { name, value } => {
+                write!(f, "{name} must be a finite number, got {value}")
+            }
+            ElementError::NotPositive { name, value } => {
+                write!(f, "{name} must be positive, got {value}")
+            }
+            ElementError::NegativeHorizontalSpan { l } => {
+                write!(f, "horizontal span l must be >= 0, got {l} m")
+            }
+            ElementError::NegativeFriction { CB } => {
+                write!(f, "seabed friction coefficient CB must be >= 0, got {CB}")
+            }
+            ElementError::FairleadBelowSeabed { h } => write!(
+                f,
+                "the anchor is on the seabed but the fairlead is {} m below it",
+                -h
+            ),
+            ElementError::BadOptions {
+                tolerance,
+                max_iterations,
+            } => write!(
+                f,
+                "solver options: tolerance must be in (0, 1) and iterations >= 1, got \
+                 tolerance {tolerance}, {max_iterations} iterations"
+            ),
+            ElementError::NoConvergence {
+                iterations,
+                residual,
+                H,
+                V,
+                l,
+                h,
+                L,
+            } => write!(
+                f,
+                "element did not converge after {iterations} iterations: scaled residual \
+                 {residual:.3e} at H = {H:.6e} N, V = {V:.6e} N (l = {l} m, h = {h} m, L = {L} m)"
+            ),
+        }
+    }
+}
+
+impl std::error::Error for ElementError {}
+
+/// One element's solution.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ElementSolution {
+    /// Horizontal fairlead force H [N] (line pulls the fairlead towards the anchor).
+    pub H: f64,
+    /// Vertical fairlead force V [N] (positive: the line pulls the fairlead down).
+    pub V: f64,
+    /// Horizontal anchor force H_A [N] (line pulls the anchor towards the fairlead).
+    pub HA: f64,
+    /// Vertical anchor force V_A [N] (positive: the line pulls the anchor up).
+    pub VA: f64,
+    /// Unstretched length resting on the seabed L_B [m].
+    pub LB: f64,
+    /// How the line hangs.
+    pub regime: Regime,
+    /// Fairlead stiffness [[dH/dl, dH/dh], [dV/dl, dV/dh]] with the anchor fixed [N/m].
+    /// Where the derivative does not exist it is the one-sided limit documented on
+    /// [`solve`]; entries are infinite only for a line lying flat on the seabed (dV/dh).
+    pub stiffness: [[f64; 2]; 2],
+    /// Newton iterations (0 for closed forms).
+    pub iterations: usize,
+    /// The last Newton correction relative to the forces [-] (0 for closed forms).
+    pub residual: f64,
+}
+
+impl ElementSolution {
+    /// Fairlead tension T_fair = sqrt(H^2 + V^2) [N].
+    pub fn fairlead_tension(&self) -> f64 {
+        self.H.hypot(self.V)
+    }
+
+    /// Anchor tension T_anch = sqrt(H_A^2 + V_A^2) [N].
+    pub fn anchor_tension(&self) -> f64 {
+        self.HA.hypot(self.VA)
+    }
+}
+
+/// The spans and properties of one element, validated.
+fn validate(
+    l: f64,
+    h: f64,
+    p: &LineProperties,
+    options: &ElementOptions,
+) -> Result<(), ElementError> {
+    for (name, value) in [
+        ("horizontal span l", l),
+        ("vertical span h", h),
+        ("unstretched length L", p.L),
+        ("axial stiffness EA", p.EA),
+        ("weight per length W", p.W),
+        ("seabed friction CB", p.CB),
+    ] {
+        if !value.is_finite() {
+            return Err(ElementError::NonFinite { name, value });
+        }
+    }
+    if p.L <= 0.0 {
+        return Err(ElementError::NotPositive {
+            name: "unstretched length L",
+            value: p.L,
+        });
+    }
+    if p.EA <= 0.0 {
+        return Err(ElementError::NotPositive {
+            name: "axial stiffness EA",
+            value: p.EA,
+        });
+    }
+    if l < 0.0 {
+        return Err(ElementError::NegativeHorizontalSpan { l });
+    }
+    if p.CB < 0.0 {
+        return Err(ElementError::NegativeFriction { CB: p.CB });
+    }
+    if p.anchor_on_seabed && h < 0.0 {
+        return Err(ElementError::FairleadBelowSeabed { h });
+    }
+    if !(options.tolerance > 0.0 && options.tolerance < 1.0) || options.max_iterations == 0 {
+        return Err(ElementError::BadOptions {
+            tolerance: options.tolerance,
+            max_iterations: options.max_iterations,
+        });
+    }
+    Ok(())
+}
+
+/// Solves one element for spans `l` >= 0 and `h` (signed), from `guess` = the (H, V) of a
+/// previous solution if given.
+///
+/// Where the stiffness has no two-sided derivative, the one returned is:
+/// - l = 0: the limit l -> 0+ (dH/dl = 1/(L G0 + L/EA) for a taut vertical line, 0 for a
+///   folded one or one resting on the seabed; dH/dh = dV/dl = 0);
+/// - the slack limit: the slack side (dH/dl = dH/dh = dV/dl = 0, dV/dh from the hanging part);
+/// - a weightless line at chord = L: the slack side (zero);
+/// - touchdown and gamma = 0: the stiffness is continuous there (Eqs. 3 and 8 agree to first
+///   order), so both sides agree.
+pub fn solve(
+    l: f64,
+    h: f64,
+    p: &LineProperties,
+    guess: Option<(f64, f64)>,
+    options: &ElementOptions,
+) -> Result<ElementSolution, ElementError> {
+    validate(l, h, p, options)?;
+    if p.W == 0.0 {
+        return Ok(weightless(l, h, p));
+    }
+    if l == 0.0 {
+        return Ok(vertical(h, p));
+    }
+    if p.contact_possible() {
+        let Lh = hanging_length(h, p.W, p.EA);
+        if l <= p.L - Lh {
+            return Ok(slack_limit(Lh, p));
+        }
+        if h == 0.0 {
+            return Ok(flat_on_seabed(l, p));
+        }
+    }
+    let start = match guess {
+        Some((H, V)) if H.is_finite() && V.is_finite() && H > 0.0 => (H, V),
+        _ => initial_guess(l, h, p),
+    };
+    newton(l, h, p, start, options)
+}
+
+/// Builds a solution from converged fairlead forces, classifying the regime.
+fn finish(
+    H: f64,
+    V: f64,
+    p: &LineProperties,
+    stiffness: [[f64; 2]; 2],
+    iterations: usize,
+    residual: f64,
+) -> ElementSolution {
+    let WL = p.W * p.L;
+    if p.contact_possible() && V < WL {
+        let LB = p.L - V / p.W;
+        let (regime, HA) = if p.CB > 0.0 {
+            let HA = H - p.CB * p.W * LB; // Eq. 10 at s = 0
+            if HA > 0.0 {
+                (Regime::SeabedFrictionAnchorTensioned, HA)
+            } else {
+                (Regime::SeabedFrictionAnchorSlack, 0.0)
+            }
+        } else {
+            (Regime::SeabedContact, H)
+        };
+        ElementSolution {
+            H,
+            V,
+            HA,
+            VA: 0.0,
+            LB,
+            regime,
+            stiffness,
+            iterations,
+            residual,
+        }
+    } else {
+        ElementSolution {
+            H,
+            V,
+            HA: H,      // Eq. 2a
+            VA: V - WL, // Eq. 2b
+            LB: 0.0,
+            regime: Regime::FullySuspended,
+            stiffness,
+            iterations,
+            residual,
+        }
+    }
+}
+
+/// Inverse of a 2x2 matrix; `None` if singular.
+fn invert(m: [[f64; 2]; 2]) -> Option<[[f64; 2]; 2]> {
+    let det = m[0][0] * m[1][1] - m[0][1] * m[1][0];
+    if det == 0.0 || !det.is_finite() {
+        return None;
+    }
+    Some([
+        [m[1][1] / det, -m[0][1] / det],
+        [-m[1][0] / det, m[0][0] / det],
+    ])
+}
+
+/// Damped Newton on (H, V): each step solves the flexibility system, keeps H > 0 (and V > 0
+/// when the line can rest on the seabed), and backtracks until the span error shrinks.
+fn newton(
+    l: f64,
+    h: f64,
+    p: &LineProperties,
+    start: (f64, f64),
+    options: &ElementOptions,
+) -> Result<ElementSolution, ElementError> {
+    let (mut H, mut V) = start;
+    if p.contact_possible() && V <= 0.0 {
+        V = initial_guess(l, h, p).1;
+    }
+    let mut sp = catenary::spans(H, V, p);
+    let mut residual = f64::INFINITY;
+    for iteration in 1..=options.max_iterations {
+        let (rl, rh) = (sp.l - l, sp.h - h);
+        let Some(K) = invert(sp.flexibility) else {
+            break;
+        };
+        let dH = -(K[0][0] * rl + K[0][1] * rh);
+        let dV = -(K[1][0] * rl + K[1][1] * rh);
+        let force_scale = V.abs().max((V - p.W * p.L).abs()).max(H);
+        residual = (dH.abs() / H).max(dV.abs() / force_scale);
+        if !residual.is_finite() {
+            break;
+        }
+        if residual <= options.tolerance {
+            let (H1, V1) = (H + dH, V + dV);
+            let (H, V) = if H1 > 0.0 { (H1, V1) } else { (H, V) };
+            return Ok(finish(H, V, p, K, iteration, residual));
+        }
+        // Keep H > 0 (at most a tenfold decrease per step), and V > 0 where the line may
+        // rest on the seabed (Eqs. 8 need 0 < V <= W L).
+        let mut alpha: f64 = 1.0;
+        if dH < -0.9 * H {
+            alpha = alpha.min(-0.9 * H / dH);
+        }
+        if p.contact_possible() && dV < -0.9 * V {
+            alpha = alpha.min(-0.9 * V / dV);
+        }
+        let merit = rl.hypot(rh);
+        let mut accepted = false;
+        for _ in 0..40 {
+            let (Ht, Vt) = (H + alpha * dH, V + alpha * dV);
+            let trial = catenary::spans(Ht, Vt, p);
+            let trial_merit = (trial.l - l).hypot(trial.h - h);
+            if trial_merit.is_finite() && trial_merit <= (1.0 - 1e-4 * alpha) * merit {
+                H = Ht;
+                V = Vt;
+                sp = trial;
+                accepted = true;
+                break;
+            }
+            alpha *= 0.5;
+        }
+        if !accepted {
+            break;
+        }
+    }
+    Err(ElementError::NoConvergence {
+        iterations: options.max_iterations,
+        residual,
+        H,
+        V,
+        l,
+        h,
+        L: p.L,
+    })
+}
+
+/// A starting point for Newton. Suspended lines: the catenary-parameter estimate used by MAP++
+/// and MoorPy (Peyrot and Goulois), raised to the elastic-bar tension for taut lines. Lines that
+/// rest on the seabed: the inextensible touchdown catenary, whose parameter a = H/W is estimated
+/// from the slack in the line.
+fn initial_guess(l: f64, h: f64, p: &LineProperties) -> (f64, f64) {
+    let (L, W) = (p.L, p.W);
+    let chord = l.hypot(h);
+    if p.contact_possible() && chord < L {
+        // Touchdown (V_A = 0) of an inextensible line: a = (L^2 - h^2)/(2h), and the
+        // horizontal span there is a acosh(1 + h/a). Shorter spans rest on the seabed.
+        let a_touchdown = (L * L - h * h) / (2.0 * h);
+        let l_touchdown = a_touchdown * acosh_1p(h / a_touchdown);
+        if l < l_touchdown {
+            let Lh = hanging_length(h, W, p.EA);
+            let slack = L - l; // d in sqrt(h^2 + 2ah) - a acosh(1 + h/a) = d
+            let margin = (l - (L - Lh)).max(1e-12 * L); // how far from the slack limit
+            let a = if margin < 0.5 * h {
+                margin / ((2.0 * h / margin).ln() - 1.0).max(1.0)
+            } else {
+                2.0 * h * h * h / (9.0 * slack * slack)
+            };
+            let H = W * a;
+            let V = (W * (h * h + 2.0 * a * h).sqrt()).min(W * L);
+            return (H, V);
+        }
+    }
+    let lambda = if chord >= L {
+        0.2
+    } else {
+        (3.0 * ((L * L - h * h) / (l * l) - 1.0)).sqrt()
+    };
+    let mut H = (W * l / (2.0 * lambda)).abs();
+    let mut V = W / 2.0 * (h / lambda.tanh() + L);
+    if chord > L {
+        let T = p.EA * (chord / L - 1.0);
+        H = H.max(T * l / chord);
+        V = T * h / chord + W * L / 2.0;
+    }
+    (H.max(1e-300), V)
+}
+
+/// acosh(1 + x) = ln(1 + x + sqrt(x (2 + x))), without losing digits for small x.
+fn acosh_1p(x: f64) -> f64 {
+    (x + (x * (2.0 + x)).sqrt()).ln_1p()
+}
+
+/// A weightless line (W = 0): a straight elastic bar along the chord if the chord exceeds L,
+/// otherwise slack with no tension.
+fn weightless(l: f64, h: f64, p: &LineProperties) -> ElementSolution {
+    let chord = l.hypot(h);
+    if chord <= p.L {
+        return ElementSolution {
+            H: 0.0,
+            V: 0.0,
+            HA: 0.0,
+            VA: 0.0,
+            LB: 0.0,
+            regime: Regime::WeightlessSlack,
+            stiffness: [[0.0; 2]; 2],
+            iterations: 0,
+            residual: 0.0,
+        };
+    }
+    let T = p.EA * (chord - p.L) / p.L;
+    let (c, s) = (l / chord, h / chord);
+    // d(T e)/dx = (dT/dchord) e e^T + (T/chord)(I - e e^T), dT/dchord = EA/L.
+    let axial = p.EA / p.L;
+    let geometric = T / chord;
+    let k = |a: f64, b: f64, same: bool| {
+        axial * a * b + geometric * (if same { 1.0 } else { 0.0 } - a * b)
+    };
+    ElementSolution {
+        H: T * c,
+        V: T * s,
+        HA: T * c,
+        VA: T * s,
+        LB: 0.0,
+        regime: if l == 0.0 {
+            Regime::VerticalTaut
+        } else {
+            Regime::FullySuspended
+        },
+        stiffness: [
+            [k(c, c, true), k(c, s, false)],
+            [k(s, c, false), k(s, s, true)],
+        ],
+        iterations: 0,
+        residual: 0.0,
+    }
+}
+
+/// dH/dl of a vertical line (H = 0) in tension along its whole length, as the limit l -> 0+:
+/// 1 / (L G0 + L/EA), G0 = ln(|V|/|V_A|) / (|V| - |V_A|) the H -> 0 limit of Eq. 3a's
+/// divided difference.
+fn vertical_lateral_stiffness(V: f64, VA: f64, p: &LineProperties) -> f64 {
+    let (a, b) = (V.abs(), VA.abs());
+    let G0 = if a == b {
+        1.0 / a
+    } else {
+        ((a - b) / b).ln_1p() / (a - b)
+    };
+    1.0 / (p.L * G0 + p.L / p.EA)
+}
+
+/// l = 0 exactly: H = 0 and the vertical force follows in closed form. With the anchor on the
+/// seabed the line either hangs taut or hangs with the rest on the seabed; otherwise it hangs
+/// straight (up or down) or in a fold: h = L (V + V_A)/(|V| + |V_A|) + L (V + V_A)/(2 EA).
+fn vertical(h: f64, p: &LineProperties) -> ElementSolution {
+    let (L, W, EA) = (p.L, p.W, p.EA);
+    let taut = |sign: f64| EA * (h - sign * L) / L + W * L / 2.0;
+    let solution = |V: f64, VA: f64, LB: f64, regime: Regime, stiffness| ElementSolution {
+        H: 0.0,
+        V,
+        HA: 0.0,
+        VA,
+        LB,
+        regime,
+        stiffness,
+        iterations: 0,
+        residual: 0.0,
+    };
+    if p.contact_possible() {
+        let Lh = hanging_length(h, W, EA);
+        if L >= Lh {
+            let dV_dh = W / (1.0 + W * Lh / EA);
+            return solution(
+                W * Lh,
+                0.0,
+                L - Lh,
+                Regime::VerticalOnSeabed,
+                [[0.0, 0.0], [0.0, dV_dh]],
+            );
+        }
+        let V = taut(1.0);
+        let VA = V - W * L;
+        let k = vertical_lateral_stiffness(V, VA, p);
+        return solution(V, VA, 0.0, Regime::VerticalTaut, [[k, 0.0], [0.0, EA / L]]);
+    }
+    let w = W.abs();
+    let fold_reach = L * (1.0 + w * L / (2.0 * EA));
+    if h.abs() <= fold_reach {
+        let k = 1.0 + w * L / (2.0 * EA);
+        let V = (W * L + h * w / k) / 2.0;
+        return solution(
+            V,
+            V - W * L,
+            0.0,
+            Regime::VerticalFolded,
+            [[0.0, 0.0], [0.0, w / (2.0 * k)]],
+        );
+    }
+    let V = taut(h.signum());
+    let VA = V - W * L;
+    let k = vertical_lateral_stiffness(V, VA, p);
+    solution(V, VA, 0.0, Regime::VerticalTaut, [[k, 0.0], [0.0, EA / L]])
+}
+
+/// h = 0 with the anchor on the seabed, W > 0 and l > L: the whole line lies on the seabed
+/// (V = 0, L_B = L), stretched against friction (Eq. 8a at V = 0):
+/// without a friction-free zone H = EA (l - L)/L + C_B W L/2, with one H = sqrt(2 EA C_B W (l - L)).
+fn flat_on_seabed(l: f64, p: &LineProperties) -> ElementSolution {
+    let (L, EA) = (p.L, p.EA);
+    let cbw = p.CB * p.W;
+    let stretch = l - L;
+    let (H, HA, dH_dl, regime) = if cbw == 0.0 {
+        let H = EA * stretch / L;
+        (H, H, EA / L, Regime::SeabedContact)
+    } else {
+        let H = EA * stretch / L + cbw * L / 2.0;
+        if H - cbw * L > 0.0 {
+            (
+                H,
+                H - cbw * L,
+                EA / L,
+                Regime::SeabedFrictionAnchorTensioned,
+            )
+        } else {
+            let H = (2.0 * EA * cbw * stretch).sqrt();
+            (H, 0.0, EA * cbw / H, Regime::SeabedFrictionAnchorSlack)
+        }
+    };
+    // Lifting the fairlead off the seabed: V grows like sqrt(h), so dV/dh is infinite.
+    ElementSolution {
+        H,
+        V: 0.0,
+        HA,
+        VA: 0.0,
+        LB: L,
+        regime,
+        stiffness: [[dH_dl, 0.0], [0.0, f64::INFINITY]],
+        iterations: 0,
+        residual: 0.0,
+    }
+}
+
+/// The slack limit: the line is longer than it can hang (l <= L - L_h), so H = 0 and V is the
+/// weight of the hanging length L_h; the rest lies slack on the seabed.
+fn slack_limit(Lh: f64, p: &LineProperties) -> ElementSolution {
+    let dV_dh = p.W / (1.0 + p.W * Lh / p.EA);
+    ElementSolution {
+        H: 0.0,
+        V: p.W * Lh,
+        HA: 0.0,
+        VA: 0.0,
+        LB: p.L - Lh,
+        regime: Regime::SlackLimit,
+        stiffness: [[0.0, 0.0], [0.0, dV_dh]],
+        iterations: 0,
+        residual: 0.0,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn paper_single_line() {
+        // Paper, "Multisegment, Single-Line System", with EA and W as corrected in
+        // reference/paper.md (errata 1).
+        let area = std::f64::consts::PI * 0.25 * 0.25 / 4.0;
+        let p = LineProperties {
+            L: 500.0,
+            EA: 200e9 * area,
+            W: 9.81 * area * (7000.0 - 1025.0),
+            CB: 0.0,
+            anchor_on_seabed: false,
+        };
+        let s = solve(325.0, 350.0, &p, None, &ElementOptions::default()).unwrap();
+        assert!((s.H - 615_676.915).abs() < 1e-3, "{}", s.H);
+        assert!((s.V - 1_505_124.169).abs() < 1e-3, "{}", s.V);
+    }
+
+    #[test]
+    fn bad_inputs_are_errors() {
+        let p = LineProperties {
+            L: 100.0,
+            EA: 1e9,
+            W: 100.0,
+            CB: 0.0,
+            anchor_on_seabed: true,
+        };
+        let o = ElementOptions::default();
+        assert!(matches!(
+            solve(f64::NAN, 1.0, &p, None, &o),
+            Err(ElementError::NonFinite { .. })
+        ));
+        assert!(matches!(
+            solve(-1.0, 1.0, &p, None, &o),
+            Err(ElementError::NegativeHorizontalSpan { .. })
+        ));
+        assert!(matches!(
+            solve(1.0, -1.0, &p, None, &o),
+            Err(ElementError::FairleadBelowSeabed { .. })
+        ));
+        let bad = LineProperties { L: 0.0, ..p };
+        assert!(matches!(
+            solve(1.0, 1.0, &bad, None, &o),
+            Err(ElementError::NotPositive { .. })
+        ));
+        let bad = LineProperties { EA: -1.0, ..p };
+        assert!(matches!(
+            solve(1.0, 1.0, &bad, None, &o),
+            Err(ElementError::NotPositive { .. })
+        ));
+        let one_iteration = ElementOptions {
+            max_iterations: 1,
+            ..o
+        };
+        let e = solve(90.0, 50.0, &p, None, &one_iteration).unwrap_err();
+        assert!(matches!(e, ElementError::NoConvergence { .. }));
+        assert!(e
+            .to_string()
+            .contains("did not converge after 1 iterations"));
+    }
+}

@@ -1,0 +1,3 @@
+//! The integration tests: one binary, one module per subject.
+mod element_properties;
+mod element_reference;
