@@ -113,12 +113,30 @@ pub struct Spans {
     pub flexibility: [[f64; 2]; 2],
 }
 
+/// asinh(x) = sign(x) ln(1 + |x| + x^2 / (1 + sqrt(1 + x^2))): one square root and one
+/// logarithm, accurate to rounding for every x (std's asinh also calls hypot; this is the hot
+/// path of every element evaluation).
+fn asinh(x: f64) -> f64 {
+    let a = x.abs();
+    let r = if a < 1e150 {
+        (a + a * a / (1.0 + (1.0 + a * a).sqrt())).ln_1p()
+    } else {
+        (2.0 * a).ln()
+    };
+    r.copysign(x)
+}
+
+/// sqrt(a^2 + b^2) for forces (far from overflow; std's hypot is several times slower).
+pub(crate) fn magnitude(a: f64, b: f64) -> f64 {
+    (a * a + b * b).sqrt()
+}
+
 /// asinh(x)/x, equal to 1 at x = 0.
 fn asinh_over(x: f64) -> f64 {
     if x == 0.0 {
         1.0
     } else {
-        x.asinh() / x
+        asinh(x) / x
     }
 }
 
@@ -128,7 +146,7 @@ fn psi(x: f64) -> f64 {
         let x2 = x * x;
         x * x2 * (1.0 / 3.0 - x2 * (3.0 / 10.0 - x2 * (15.0 / 56.0)))
     } else {
-        x.asinh() - x / (1.0 + x * x).sqrt()
+        asinh(x) - x / (1.0 + x * x).sqrt()
     }
 }
 
@@ -159,7 +177,7 @@ fn asinh_divided_difference(H: f64, V: f64, VA: f64, Tf: f64, Ta: f64) -> f64 {
         asinh_over((V - VA) * q) * q
     } else if V != VA {
         // Opposite signs (or one zero): the two terms add, nothing cancels.
-        ((V / H).asinh() - (VA / H).asinh()) / (V - VA)
+        (asinh(V / H) - asinh(VA / H)) / (V - VA)
     } else {
         1.0 / H
     }
@@ -181,8 +199,8 @@ fn direction_divided_difference(H: f64, V: f64, VA: f64, Tf: f64, Ta: f64) -> f6
 pub fn suspended(H: f64, V: f64, p: &LineProperties) -> Spans {
     let L = p.L;
     let VA = V - p.W * L; // Eq. 2b
-    let Tf = H.hypot(V);
-    let Ta = H.hypot(VA);
+    let Tf = magnitude(H, V);
+    let Ta = magnitude(H, VA);
     let G = asinh_divided_difference(H, V, VA, Tf, Ta);
     let Vsum = V + VA;
     // Eq. 3a: l = (H/W)[asinh(V/H) - asinh(VA/H)] + H L/EA, with W = (V - VA)/L.
@@ -229,11 +247,11 @@ fn friction_term(H: f64, LB: f64, p: &LineProperties) -> (f64, f64, f64) {
 pub fn seabed_contact(H: f64, V: f64, p: &LineProperties) -> Spans {
     let W = p.W;
     let LB = p.L - V / W;
-    let Tf = H.hypot(V);
+    let Tf = magnitude(H, V);
     let (friction, dfriction_dH, dfriction_dV) = friction_term(H, LB, p);
     let x = V / H;
     // Eq. 8a
-    let l = LB + H * x.asinh() / W + H * p.L / p.EA + friction;
+    let l = LB + H * asinh(x) / W + H * p.L / p.EA + friction;
     // Eq. 8b, with sqrt(1 + (V/H)^2) - 1 = V^2 / (H (Tf + H)).
     let h = V * V / (W * (Tf + H)) + V * V / (2.0 * p.EA * W);
     let rise = -V * V / (W * Tf * (Tf + H)); // d/dH of the suspended part's height
@@ -330,8 +348,8 @@ pub fn profile_point(
 fn suspended_profile(H: f64, V: f64, p: &LineProperties, s: f64) -> ProfilePoint {
     let VA = V - p.W * p.L;
     let Vs = VA + p.W * s;
-    let Ts = H.hypot(Vs);
-    let Ta = H.hypot(VA);
+    let Ts = magnitude(H, Vs);
+    let Ta = magnitude(H, VA);
     let stretch_z = (VA * s + p.W * s * s / 2.0) / p.EA;
     if H > 0.0 {
         let G = asinh_divided_difference(H, Vs, VA, Ts, Ta);
@@ -390,7 +408,7 @@ fn seabed_profile(H: f64, V: f64, p: &LineProperties, s: f64) -> ProfilePoint {
         }
     } else {
         let u = s - LB;
-        let Ts = H.hypot(W * u);
+        let Ts = magnitude(H, W * u);
         let friction = if cbw > 0.0 {
             cbw / (2.0 * EA) * (lambda * gamma - LB * LB)
         } else {
@@ -398,7 +416,7 @@ fn seabed_profile(H: f64, V: f64, p: &LineProperties, s: f64) -> ProfilePoint {
         };
         ProfilePoint {
             s,
-            x: LB + H / W * (W * u / H).asinh() + H * s / EA + friction,
+            x: LB + H / W * asinh(W * u / H) + H * s / EA + friction,
             z: W * u * u / (Ts + H) + W * u * u / (2.0 * EA),
             T: Ts,
         }

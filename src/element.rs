@@ -11,7 +11,9 @@ use crate::catenary::{self, hanging_length, LineProperties, Regime};
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ElementOptions {
     /// Convergence: the Newton correction must be below this, relative to the forces
-    /// (|dH| <= tol H and |dV| <= tol max(|V|, |V_A|, H)) [-].
+    /// (|dH| <= tol H and |dV| <= tol max(|V|, |V_A|, H)) [-]. That last correction is then
+    /// applied, so the returned forces are off by about its square (Newton converges
+    /// quadratically): the default 1e-9 gives forces exact to rounding.
     pub tolerance: f64,
     /// At most this many Newton iterations (each one evaluation of Eqs. 3 or 8).
     pub max_iterations: usize,
@@ -20,7 +22,7 @@ pub struct ElementOptions {
 impl Default for ElementOptions {
     fn default() -> Self {
         ElementOptions {
-            tolerance: 1e-10,
+            tolerance: 1e-9,
             max_iterations: 100,
         }
     }
@@ -44,6 +46,8 @@ pub enum ElementError {
         tolerance: f64,
         max_iterations: usize,
     },
+    /// The inputs are finite but the forces overflow double precision.
+    Overflow { name: &'static str, value: f64 },
     /// Newton did not converge.
     NoConvergence {
         iterations: usize,
@@ -85,6 +89,10 @@ impl std::fmt::Display for ElementError {
                 f,
                 "solver options: tolerance must be in (0, 1) and iterations >= 1, got \
                  tolerance {tolerance}, {max_iterations} iterations"
+            ),
+            ElementError::Overflow { name, value } => write!(
+                f,
+                "the inputs give {name} = {value}: the forces overflow double precision"
             ),
             ElementError::NoConvergence {
                 iterations,
@@ -210,18 +218,18 @@ pub fn solve(
 ) -> Result<ElementSolution, ElementError> {
     validate(l, h, p, options)?;
     if p.W == 0.0 {
-        return Ok(weightless(l, h, p));
+        return representable(weightless(l, h, p));
     }
     if l == 0.0 {
-        return Ok(vertical(h, p));
+        return representable(vertical(h, p));
     }
     if p.contact_possible() {
         let Lh = hanging_length(h, p.W, p.EA);
         if l <= p.L - Lh {
-            return Ok(slack_limit(Lh, p));
+            return representable(slack_limit(Lh, p));
         }
         if h == 0.0 {
-            return Ok(flat_on_seabed(l, p));
+            return representable(flat_on_seabed(l, p));
         }
     }
     let start = match guess {
@@ -229,6 +237,22 @@ pub fn solve(
         _ => initial_guess(l, h, p),
     };
     newton(l, h, p, start, options)
+}
+
+/// A solution whose forces overflow double precision is an error, never a result.
+fn representable(s: ElementSolution) -> Result<ElementSolution, ElementError> {
+    for (name, value) in [
+        ("H", s.H),
+        ("V", s.V),
+        ("HA", s.HA),
+        ("VA", s.VA),
+        ("LB", s.LB),
+    ] {
+        if !value.is_finite() {
+            return Err(ElementError::Overflow { name, value });
+        }
+    }
+    Ok(s)
 }
 
 /// Builds a solution from converged fairlead forces, classifying the regime.
@@ -306,7 +330,10 @@ fn newton(
     }
     let mut sp = catenary::spans(H, V, p);
     let mut residual = f64::INFINITY;
+    let rounding_floor = 8.0 * f64::EPSILON * (l + h.abs() + p.L); // [m]
+    let mut iterations = 0;
     for iteration in 1..=options.max_iterations {
+        iterations = iteration;
         let (rl, rh) = (sp.l - l, sp.h - h);
         let Some(K) = invert(sp.flexibility) else {
             break;
@@ -318,10 +345,15 @@ fn newton(
         if !residual.is_finite() {
             break;
         }
-        if residual <= options.tolerance {
+        // Converged when the correction is below tolerance, or below the rounding level: the
+        // spans carry rounding errors of a few ulps, which the stiffness turns into force
+        // errors; an ill-conditioned line (stiff and nearly straight) cannot be defined better.
+        let kmax = K.iter().flatten().fold(0.0f64, |m, k| m.max(k.abs()));
+        let noise = rounding_floor * kmax / force_scale;
+        if residual <= options.tolerance.max(noise) {
             let (H1, V1) = (H + dH, V + dV);
             let (H, V) = if H1 > 0.0 { (H1, V1) } else { (H, V) };
-            return Ok(finish(H, V, p, K, iteration, residual));
+            return representable(finish(H, V, p, K, iteration, residual));
         }
         // Keep H > 0 (at most a tenfold decrease per step), and V > 0 where the line may
         // rest on the seabed (Eqs. 8 need 0 < V <= W L).
@@ -332,13 +364,21 @@ fn newton(
         if p.contact_possible() && dV < -0.9 * V {
             alpha = alpha.min(-0.9 * V / dV);
         }
-        let merit = rl.hypot(rh);
+        // Deuflhard's natural monotonicity test: the trial's span error, mapped through this
+        // iterate's stiffness K, must be a smaller correction than this one. Unlike the span
+        // error itself it is invariant to how l and h are scaled, which keeps steps long on
+        // ill-conditioned (stiff, nearly straight) lines.
+        let (sH, sV) = (1.0 / H, 1.0 / force_scale);
+        let merit = (dH * sH).powi(2) + (dV * sV).powi(2);
         let mut accepted = false;
         for _ in 0..40 {
             let (Ht, Vt) = (H + alpha * dH, V + alpha * dV);
             let trial = catenary::spans(Ht, Vt, p);
-            let trial_merit = (trial.l - l).hypot(trial.h - h);
-            if trial_merit.is_finite() && trial_merit <= (1.0 - 1e-4 * alpha) * merit {
+            let (tl, th) = (trial.l - l, trial.h - h);
+            let tH = K[0][0] * tl + K[0][1] * th;
+            let tV = K[1][0] * tl + K[1][1] * th;
+            let trial_merit = (tH * sH).powi(2) + (tV * sV).powi(2);
+            if trial_merit.is_finite() && trial_merit <= (1.0 - alpha / 2.0).powi(2) * merit {
                 H = Ht;
                 V = Vt;
                 sp = trial;
@@ -352,7 +392,7 @@ fn newton(
         }
     }
     Err(ElementError::NoConvergence {
-        iterations: options.max_iterations,
+        iterations,
         residual,
         H,
         V,
@@ -376,31 +416,81 @@ fn initial_guess(l: f64, h: f64, p: &LineProperties) -> (f64, f64) {
         let l_touchdown = a_touchdown * acosh_1p(h / a_touchdown);
         if l < l_touchdown {
             let Lh = hanging_length(h, W, p.EA);
-            let slack = L - l; // d in sqrt(h^2 + 2ah) - a acosh(1 + h/a) = d
             let margin = (l - (L - Lh)).max(1e-12 * L); // how far from the slack limit
             let a = if margin < 0.5 * h {
+                // Near the slack limit a is small: sqrt(h^2 + 2ah) - a acosh(1 + h/a)
+                // ~ h - a (ln(2h/a) - 1) = L - l.
                 margin / ((2.0 * h / margin).ln() - 1.0).max(1.0)
             } else {
-                2.0 * h * h * h / (9.0 * slack * slack)
+                flat_contact_parameter(h, L - l, W * L / p.EA)
             };
             let H = W * a;
             let V = (W * (h * h + 2.0 * a * h).sqrt()).min(W * L);
             return (H, V);
         }
     }
-    let lambda = if chord >= L {
-        0.2
-    } else {
-        (3.0 * ((L * L - h * h) / (l * l) - 1.0)).sqrt()
-    };
-    let mut H = (W * l / (2.0 * lambda)).abs();
-    let mut V = W / 2.0 * (h / lambda.tanh() + L);
-    if chord > L {
-        let T = p.EA * (chord / L - 1.0);
-        H = H.max(T * l / chord);
-        V = T * h / chord + W * L / 2.0;
+    if chord >= 0.8 * L {
+        return taut_guess(l, h, chord, p);
     }
+    let lambda = (3.0 * ((L * L - h * h) / (l * l) - 1.0)).sqrt();
+    let H = (W * l / (2.0 * lambda)).abs();
+    let V = W / 2.0 * (h / lambda.tanh() + L);
     (H.max(1e-300), V)
+}
+
+/// The catenary parameter a = H/W of a flat line resting on the seabed: for a >> h the
+/// suspended part's length exceeds its span by (h/3) sqrt(2h/a), which must equal the slack
+/// L - l plus the stretch a W L/EA. With u = sqrt(a): c1/u - slack - c2 u^2 = 0, decreasing and
+/// concave in u, so Newton from the upper bound min(c1/slack, (c1/c2)^(1/3)) converges
+/// monotonically.
+fn flat_contact_parameter(h: f64, slack: f64, stretch_per_a: f64) -> f64 {
+    let c1 = h / 3.0 * (2.0 * h).sqrt();
+    let c2 = stretch_per_a;
+    let mut u = (c1 / slack).min((c1 / c2).cbrt());
+    for _ in 0..12 {
+        let g = c1 / u - slack - c2 * u * u;
+        let dg = -c1 / (u * u) - 2.0 * c2 * u;
+        let step = -g / dg;
+        u += step;
+        if step.abs() <= 1e-6 * u {
+            break;
+        }
+    }
+    u * u
+}
+
+/// A nearly straight line: its mean tension T along the chord balances elastic stretch against
+/// the shortening by a shallow (parabolic) sag, chord = L (1 + T/EA) - (W L cos)^2 L / (24 T^2),
+/// i.e. the cubic (L/EA) T^3 + (L - chord) T^2 - k = 0. Newton from below the root converges
+/// monotonically (the cubic over T^2 is concave and increasing in T).
+fn taut_guess(l: f64, h: f64, chord: f64, p: &LineProperties) -> (f64, f64) {
+    let (L, W) = (p.L, p.W);
+    let (cos, sin) = (l / chord, h / chord);
+    let a = L / p.EA;
+    let b = L - chord;
+    let k = (W * L * cos).powi(2) * L / 24.0;
+    let mut T = if k == 0.0 {
+        (-b / a).max(0.0)
+    } else if b > 0.0 {
+        // At the root a T^3 or b T^2 is at least k/2, so this is a lower bound.
+        (k / (2.0 * b)).sqrt().min((k / (2.0 * a)).cbrt())
+    } else {
+        (k / a).cbrt().max(-b / a)
+    };
+    if k > 0.0 {
+        for _ in 0..12 {
+            let g = a * T + b - k / (T * T); // (cubic) / T^2
+            let dg = a + 2.0 * k / (T * T * T);
+            let step = -g / dg;
+            T += step;
+            if step.abs() <= 1e-6 * T {
+                break;
+            }
+        }
+    }
+    let H = T * cos;
+    let V = T * sin + W * L / 2.0;
+    (H.max(1e-300 * (1.0 + V.abs())), V)
 }
 
 /// acosh(1 + x) = ln(1 + x + sqrt(x (2 + x))), without losing digits for small x.

@@ -5,4 +5,5 @@
 //! This crate's core knows nothing of files, C pointers or FMI.
 
 pub mod catenary;
+pub mod deck;
 pub mod element;

@@ -64,7 +64,8 @@ fn every_reference_case_matches() {
         let force_tol = 1e-8 * T + 1e-6;
         let mut check = |name: &str, got: f64, tol: f64| {
             if let Some(want) = e[name].as_f64() {
-                if !((got - want).abs() <= tol) {
+                let within = (got - want).abs() <= tol; // false for NaN
+                if !within {
                     failures.push(format!("{id}: {name} = {got:.12e}, expected {want:.12e}"));
                 }
             }
@@ -87,7 +88,8 @@ fn every_reference_case_matches() {
                 .map(|(a, b)| (a - b) * (a - b))
                 .sum::<f64>()
                 .sqrt();
-            if !(diff <= 1e-6 * norm) {
+            let within = diff <= 1e-6 * norm; // false for NaN
+            if !within {
                 failures.push(format!(
                     "{id}: K_fairlead {got:?}, expected {want:?} (rel {:.2e})",
                     diff / norm

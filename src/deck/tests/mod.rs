@@ -1,0 +1,5 @@
+//! Tests against the shared decks, malformed decks, and mutated decks.
+
+mod decks;
+mod errors;
+mod fuzz;
