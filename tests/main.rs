@@ -1,3 +1,4 @@
 //! The integration tests: one binary, one module per subject.
+mod cli;
 mod element_properties;
 mod element_reference;
