@@ -150,9 +150,9 @@ fn psi(x: f64) -> f64 {
     }
 }
 
-/// Divided difference of psi over [b, a] (dimensionless arguments), by series when both are small.
-fn psi_divided_difference(a: f64, b: f64) -> Option<f64> {
-    if a.abs() < 1e-2 && b.abs() < 1e-2 {
+/// Divided difference of psi over [b, a] (dimensionless arguments, both below 1e-2), by series.
+fn psi_divided_difference(a: f64, b: f64) -> f64 {
+    {
         // psi = x^3/3 - 3x^5/10 + 15x^7/56 + O(x^9); (a^n - b^n)/(a - b) summed exactly.
         let d3 = a * a + a * b + b * b;
         let (a2, b2) = (a * a, b * b);
@@ -162,35 +162,24 @@ fn psi_divided_difference(a: f64, b: f64) -> Option<f64> {
             + a * b * (a2 * a2 + b2 * b2)
             + a2 * b2 * (a2 + b2)
             + a * b * a2 * b2;
-        Some(d3 / 3.0 - 3.0 * d5 / 10.0 + 15.0 * d7 / 56.0)
-    } else {
-        None
+        d3 / 3.0 - 3.0 * d5 / 10.0 + 15.0 * d7 / 56.0
     }
 }
 
-/// Divided difference of asinh(x/H) over x in [VA, V]: (asinh(V/H) - asinh(VA/H)) / (V - VA)
-/// [1/N]. `Tf` = hypot(H, V), `Ta` = hypot(H, VA). H > 0.
-fn asinh_divided_difference(H: f64, V: f64, VA: f64, Tf: f64, Ta: f64) -> f64 {
+/// The divided differences over x in [VA, V] of asinh(x/H) and of x/sqrt(H^2 + x^2), i.e.
+/// G = (asinh(V/H) - asinh(VA/H)) / (V - VA) and P = (V/Tf - VA/Ta) / (V - VA) [1/N], for
+/// H > 0, `Tf` = |(H, V)|, `Ta` = |(H, VA)|. Written so that nothing cancels: when V and VA
+/// have the same sign, asinh(v) - asinh(va) = asinh(D) with D = (V^2 - VA^2)/(V Ta + VA Tf).
+fn divided_differences(H: f64, V: f64, VA: f64, Tf: f64, Ta: f64) -> (f64, f64) {
     if V * VA > 0.0 {
-        // Same sign: asinh(v) - asinh(va) = asinh(D), D = (V^2 - VA^2) / (V Ta + VA Tf).
         let q = (V + VA) / (V * Ta + VA * Tf);
-        asinh_over((V - VA) * q) * q
+        (asinh_over((V - VA) * q) * q, H * H * q / (Tf * Ta))
     } else if V != VA {
         // Opposite signs (or one zero): the two terms add, nothing cancels.
-        (asinh(V / H) - asinh(VA / H)) / (V - VA)
+        let r = 1.0 / (V - VA);
+        ((asinh(V / H) - asinh(VA / H)) * r, (V / Tf - VA / Ta) * r)
     } else {
-        1.0 / H
-    }
-}
-
-/// Divided difference of x / sqrt(H^2 + x^2) over x in [VA, V] [1/N].
-fn direction_divided_difference(H: f64, V: f64, VA: f64, Tf: f64, Ta: f64) -> f64 {
-    if V * VA > 0.0 {
-        H * H * (V + VA) / ((V * Ta + VA * Tf) * Tf * Ta)
-    } else if V != VA {
-        (V / Tf - VA / Ta) / (V - VA)
-    } else {
-        1.0 / H
+        (1.0 / H, 1.0 / H)
     }
 }
 
@@ -201,16 +190,18 @@ pub fn suspended(H: f64, V: f64, p: &LineProperties) -> Spans {
     let VA = V - p.W * L; // Eq. 2b
     let Tf = magnitude(H, V);
     let Ta = magnitude(H, VA);
-    let G = asinh_divided_difference(H, V, VA, Tf, Ta);
+    let (G, P) = divided_differences(H, V, VA, Tf, Ta);
     let Vsum = V + VA;
     // Eq. 3a: l = (H/W)[asinh(V/H) - asinh(VA/H)] + H L/EA, with W = (V - VA)/L.
     let l = H * L * G + H * L / p.EA;
     // Eq. 3b: h = (Tf - Ta)/W + (V L - W L^2/2)/EA, with Tf - Ta = (V - VA)(V + VA)/(Tf + Ta).
     let h = L * Vsum / (Tf + Ta) + L * Vsum / (2.0 * p.EA);
-    let G_minus_P = psi_divided_difference(V / H, VA / H)
-        .map(|d| d / H)
-        .unwrap_or_else(|| G - direction_divided_difference(H, V, VA, Tf, Ta));
-    let P = G - G_minus_P;
+    // G - P cancels for a flat line (|V|, |V_A| << H): take it from psi's series there.
+    let G_minus_P = if V.abs() < 1e-2 * H && VA.abs() < 1e-2 * H {
+        psi_divided_difference(V / H, VA / H) / H
+    } else {
+        G - P
+    };
     let dl_dH = L * G_minus_P + L / p.EA;
     let dl_dV = -H * L * Vsum / (Tf * Ta * (Tf + Ta));
     let dh_dV = L * P + L / p.EA;
@@ -352,7 +343,7 @@ fn suspended_profile(H: f64, V: f64, p: &LineProperties, s: f64) -> ProfilePoint
     let Ta = magnitude(H, VA);
     let stretch_z = (VA * s + p.W * s * s / 2.0) / p.EA;
     if H > 0.0 {
-        let G = asinh_divided_difference(H, Vs, VA, Ts, Ta);
+        let (G, _) = divided_differences(H, Vs, VA, Ts, Ta);
         ProfilePoint {
             s,
             x: H * s * G + H * s / p.EA,

@@ -306,13 +306,11 @@ fn finish(
 /// Inverse of a 2x2 matrix; `None` if singular.
 fn invert(m: [[f64; 2]; 2]) -> Option<[[f64; 2]; 2]> {
     let det = m[0][0] * m[1][1] - m[0][1] * m[1][0];
-    if det == 0.0 || !det.is_finite() {
+    let r = 1.0 / det;
+    if det == 0.0 || !r.is_finite() {
         return None;
     }
-    Some([
-        [m[1][1] / det, -m[0][1] / det],
-        [-m[1][0] / det, m[0][0] / det],
-    ])
+    Some([[m[1][1] * r, -m[0][1] * r], [-m[1][0] * r, m[0][0] * r]])
 }
 
 /// Damped Newton on (H, V): each step solves the flexibility system, keeps H > 0 (and V > 0
