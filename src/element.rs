@@ -726,3 +726,159 @@ mod tests {
             .contains("did not converge after 1 iterations"));
     }
 }
+
+/// Derivatives of a solved element's end forces, for the outer (system) Jacobian.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EndForceSensitivity {
+    /// d(H, V, H_A, V_A)/d(l, h) with the anchor fixed [N/m]; rows H, V, HA, VA.
+    pub spans: [[f64; 2]; 4],
+    /// d(H, V, H_A, V_A)/dL at fixed spans [N/m].
+    pub length: [f64; 4],
+}
+
+impl ElementSolution {
+    /// How the fairlead and anchor forces change with the spans and with the unstretched
+    /// length. Paying out length dL at the anchor at fixed forces moves the fairlead along the
+    /// anchor-end tangent by (1 + T_A/EA) dL (the integral forms of Eqs. 3 and 8), so
+    /// d(H, V)/dL = -K t_A (1 + T_A/EA). The anchor forces follow from Eqs. 2 and 10:
+    /// suspended, H_A = H and V_A = V - W L; on the seabed V_A = 0 and H_A = H - C_B W L_B
+    /// (or 0 in a friction-free zone).
+    pub fn sensitivity(&self, p: &LineProperties) -> EndForceSensitivity {
+        let K = self.stiffness;
+        let on_seabed = matches!(
+            self.regime,
+            Regime::SeabedContact
+                | Regime::SeabedFrictionAnchorTensioned
+                | Regime::SeabedFrictionAnchorSlack
+                | Regime::SlackLimit
+                | Regime::VerticalOnSeabed
+                | Regime::WeightlessSlack
+        );
+        // d(l, h)/dL at fixed (H, V)
+        let (tl, th) = if on_seabed {
+            (1.0 + self.HA / p.EA, 0.0)
+        } else {
+            let Ta = self.anchor_tension();
+            if Ta > 0.0 {
+                (self.HA / Ta + self.HA / p.EA, self.VA / Ta + self.VA / p.EA)
+            } else {
+                (0.0, 1.0)
+            }
+        };
+        let dH = [K[0][0], K[0][1]];
+        let dV = [K[1][0], K[1][1]];
+        // Avoid inf * 0 for a line lying flat on the seabed (dV/dh infinite, th = 0).
+        let times = |k: f64, t: f64| if t == 0.0 { 0.0 } else { k * t };
+        let dH_dL = -(times(dH[0], tl) + times(dH[1], th));
+        let dV_dL = -(times(dV[0], tl) + times(dV[1], th));
+        let zero = [0.0, 0.0];
+        let (dHA, dVA, dHA_dL, dVA_dL) = match self.regime {
+            Regime::FullySuspended | Regime::VerticalTaut | Regime::VerticalFolded => {
+                (dH, dV, dH_dL, dV_dL - p.W)
+            }
+            Regime::SeabedContact => (dH, zero, dH_dL, 0.0),
+            Regime::SeabedFrictionAnchorTensioned => (
+                [dH[0] + p.CB * dV[0], dH[1] + p.CB * dV[1]],
+                zero,
+                dH_dL - p.CB * p.W + p.CB * dV_dL,
+                0.0,
+            ),
+            Regime::SeabedFrictionAnchorSlack
+            | Regime::SlackLimit
+            | Regime::VerticalOnSeabed
+            | Regime::WeightlessSlack => (zero, zero, 0.0, 0.0),
+        };
+        EndForceSensitivity {
+            spans: [dH, dV, dHA, dVA],
+            length: [dH_dL, dV_dL, dHA_dL, dVA_dL],
+        }
+    }
+}
+
+#[cfg(test)]
+mod sensitivity_tests {
+    use super::*;
+
+    /// The end-force derivatives against central differences of the solver (step 1e-7 L).
+    #[test]
+    fn sensitivity_matches_central_differences() {
+        let o = ElementOptions {
+            tolerance: 1e-13,
+            ..Default::default()
+        };
+        let base = LineProperties {
+            L: 902.2,
+            EA: 384.243e6,
+            W: 698.0945,
+            CB: 0.0,
+            anchor_on_seabed: true,
+        };
+        let cases = [
+            (848.67, 250.0, base),                                 // contact, CB = 0
+            (848.67, 250.0, LineProperties { CB: 0.001, ..base }), // friction, tensioned
+            (780.0, 250.0, LineProperties { CB: 1.0, ..base }),    // friction-free zone
+            (878.67, 250.0, base),                                 // suspended
+            (
+                300.0,
+                200.0,
+                LineProperties {
+                    anchor_on_seabed: false,
+                    L: 400.0,
+                    ..base
+                },
+            ),
+            (
+                80.0,
+                -60.0,
+                LineProperties {
+                    anchor_on_seabed: false,
+                    W: -500.0,
+                    L: 120.0,
+                    ..base
+                },
+            ),
+        ];
+        for (l, h, p) in cases {
+            let s = solve(l, h, &p, None, &o).unwrap();
+            let sens = s.sensitivity(&p);
+            let forces = |s: &ElementSolution| [s.H, s.V, s.HA, s.VA];
+            let d = 1e-7 * p.L;
+            let fd = |a: ElementSolution, b: ElementSolution| {
+                let (fa, fb) = (forces(&a), forces(&b));
+                [0, 1, 2, 3].map(|i| (fa[i] - fb[i]) / (2.0 * d))
+            };
+            let by_l = fd(
+                solve(l + d, h, &p, None, &o).unwrap(),
+                solve(l - d, h, &p, None, &o).unwrap(),
+            );
+            let by_h = fd(
+                solve(l, h + d, &p, None, &o).unwrap(),
+                solve(l, h - d, &p, None, &o).unwrap(),
+            );
+            let longer = LineProperties { L: p.L + d, ..p };
+            let shorter = LineProperties { L: p.L - d, ..p };
+            let by_L = fd(
+                solve(l, h, &longer, None, &o).unwrap(),
+                solve(l, h, &shorter, None, &o).unwrap(),
+            );
+            let scale = s
+                .stiffness
+                .iter()
+                .flatten()
+                .fold(0.0f64, |m, k| m.max(k.abs()));
+            for i in 0..4 {
+                for (analytic, numeric) in [
+                    (sens.spans[i][0], by_l[i]),
+                    (sens.spans[i][1], by_h[i]),
+                    (sens.length[i], by_L[i]),
+                ] {
+                    assert!(
+                        (analytic - numeric).abs() <= 1e-5 * scale,
+                        "{:?} row {i}: {analytic} vs {numeric}",
+                        s.regime
+                    );
+                }
+            }
+        }
+    }
+}

@@ -16,6 +16,10 @@
 //! assert!((s.H - 615_676.96).abs() < 0.1 && (s.V - 1_505_124.27).abs() < 0.1); // [N]
 //! ```
 
+pub mod banded;
 pub mod catenary;
 pub mod deck;
 pub mod element;
+pub mod equilibrium;
+pub mod model;
+pub mod vessel;

@@ -2,3 +2,4 @@
 mod cli;
 mod element_properties;
 mod element_reference;
+mod system_reference;

@@ -1,0 +1,646 @@
+//! The outer solve: every node's force balance (paper Eq. 16) together with the iterated
+//! unknowns (`#` node coordinates and unstretched lengths), by Newton's method with the
+//! analytic Jacobian (chain rule through each element's converged end-force derivatives),
+//! globalised by a backtracking line search, on a banded matrix ordered along the node graph so
+//! that a chain costs linearly in its length. Warm-started from the previous solution.
+#![allow(non_snake_case)]
+
+use crate::banded::{bandwidths, reverse_cuthill_mckee, BandedError, BandedMatrix};
+use crate::catenary::LineProperties;
+use crate::element::{self, ElementError, ElementOptions, ElementSolution};
+use crate::model::{Axis, System, Unknown};
+
+/// One element at the solution: its spans, horizontal direction and forces.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ElementState {
+    /// Horizontal span l [m].
+    pub l: f64,
+    /// Vertical span h (fairlead above anchor) [m].
+    pub h: f64,
+    /// Unit horizontal direction from anchor to fairlead (cos psi, sin psi) (Eq. 12); (1, 0)
+    /// for a vertical element.
+    pub direction: [f64; 2],
+    /// Unstretched length L [m] (the solved value if iterated).
+    pub L: f64,
+    /// The element solution (H, V, HA, VA, L_B, regime, stiffness).
+    pub solution: ElementSolution,
+}
+
+impl ElementState {
+    /// The force the line applies to its fairlead node [N].
+    pub fn fairlead_force(&self) -> [f64; 3] {
+        let s = &self.solution;
+        [-s.H * self.direction[0], -s.H * self.direction[1], -s.V]
+    }
+
+    /// The force the line applies to its anchor node [N].
+    pub fn anchor_force(&self) -> [f64; 3] {
+        let s = &self.solution;
+        [s.HA * self.direction[0], s.HA * self.direction[1], s.VA]
+    }
+}
+
+/// The solved system.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Solution {
+    /// Node positions [m].
+    pub positions: Vec<[f64; 3]>,
+    /// Per element.
+    pub elements: Vec<ElementState>,
+    /// External force on each node (paper's sign, Eq. 16: the force applied to the node that
+    /// keeps it in equilibrium): the given value, or the reaction [N].
+    pub node_forces: Vec<[f64; 3]>,
+    /// Outer Newton iterations (0: no outer loop was needed).
+    pub iterations: usize,
+    /// Largest node force residual over the force scale [-].
+    pub residual: f64,
+    /// The force scale residuals are measured against [N].
+    pub force_scale: f64,
+}
+
+/// Why a solve failed.
+#[derive(Debug, Clone, PartialEq)]
+pub enum SolveError {
+    /// An element could not be solved at a state the outer solve had to accept.
+    Element { element: usize, error: ElementError },
+    /// The outer Newton iteration stopped without converging.
+    NoConvergence {
+        iterations: usize,
+        residual: f64,
+        /// The node and axis with the largest residual (deck numbering).
+        worst: (usize, Axis),
+    },
+    /// The Jacobian is singular: the unknowns are not determined by the equations.
+    Singular { unknown: String },
+    /// A node ended below the seabed.
+    BelowSeabed { node: usize, z: f64, depth: f64 },
+    /// A position given from outside is not finite.
+    BadInput { message: String },
+}
+
+impl std::fmt::Display for SolveError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            SolveError::Element { element, error } => write!(f, "element {element}: {error}"),
+            SolveError::NoConvergence {
+                iterations,
+                residual,
+                worst,
+            } => write!(
+                f,
+                "the node force balance did not converge after {iterations} iterations: \
+                 largest residual {residual:.3e} of the force scale, at node {} F{}",
+                worst.0,
+                worst.1.name()
+            ),
+            SolveError::Singular { unknown } => write!(
+                f,
+                "the system's Jacobian is singular: {unknown} is not determined by the equations"
+            ),
+            SolveError::BelowSeabed { node, z, depth } => write!(
+                f,
+                "node {node} ended at z = {z:.6} m, below the seabed at z = {} m: no \
+                 equilibrium with the node off the seabed exists",
+                -depth
+            ),
+            SolveError::BadInput { message } => f.write_str(message),
+        }
+    }
+}
+
+impl std::error::Error for SolveError {}
+
+/// One evaluation of the equations at a state.
+struct Evaluation {
+    elements: Vec<ElementState>,
+    /// Residual per equation [N].
+    residual: Vec<f64>,
+    /// Sum of line forces on each node [N].
+    line_forces: Vec<[f64; 3]>,
+    force_scale: f64,
+}
+
+/// Where each unknown and equation sits in the banded Jacobian.
+#[derive(Debug, Clone)]
+struct Layout {
+    /// Column of each node's coordinate, if iterated.
+    position_column: Vec<[Option<usize>; 3]>,
+    /// Column of each element's length, if iterated.
+    length_column: Vec<Option<usize>>,
+    /// Row of each node axis's force balance, if it is an equation.
+    equation_row: Vec<[Option<usize>; 3]>,
+    /// Unknown of each column.
+    column_unknown: Vec<Unknown>,
+    lower: usize,
+    upper: usize,
+}
+
+impl Layout {
+    fn new(system: &System) -> Layout {
+        let n_nodes = system.nodes.len();
+        let mut adjacency = vec![Vec::new(); n_nodes];
+        for e in &system.elements {
+            adjacency[e.anchor].push(e.fairlead);
+            adjacency[e.fairlead].push(e.anchor);
+        }
+        let order = reverse_cuthill_mckee(&adjacency);
+        let mut rank = vec![0; n_nodes];
+        for (k, &node) in order.iter().enumerate() {
+            rank[node] = k;
+        }
+        // Sort unknowns and equations by the rank of their node (a length by its nearer end),
+        // so the Jacobian is banded along the node graph.
+        let key = |u: &Unknown| match *u {
+            Unknown::Position { node, axis } => (rank[node], 0, axis as usize),
+            Unknown::Length { element } => {
+                let e = &system.elements[element];
+                (rank[e.anchor].min(rank[e.fairlead]), 1, element)
+            }
+        };
+        let mut columns = system.unknowns.clone();
+        columns.sort_by_key(key);
+        let mut rows = system.equations.clone();
+        rows.sort_by_key(|q| (rank[q.node], q.axis as usize));
+        let mut position_column = vec![[None; 3]; n_nodes];
+        let mut length_column = vec![None; system.elements.len()];
+        for (c, u) in columns.iter().enumerate() {
+            match *u {
+                Unknown::Position { node, axis } => position_column[node][axis as usize] = Some(c),
+                Unknown::Length { element } => length_column[element] = Some(c),
+            }
+        }
+        let mut equation_row = vec![[None; 3]; n_nodes];
+        for (r, q) in rows.iter().enumerate() {
+            equation_row[q.node][q.axis as usize] = Some(r);
+        }
+        let mut layout = Layout {
+            position_column,
+            length_column,
+            equation_row,
+            column_unknown: columns,
+            lower: 0,
+            upper: 0,
+        };
+        let mut pattern = Vec::new();
+        for (i, e) in system.elements.iter().enumerate() {
+            layout.for_each_entry(e.anchor, e.fairlead, i, |r, c| pattern.push((r, c)));
+        }
+        let (lower, upper) = bandwidths(pattern);
+        layout.lower = lower;
+        layout.upper = upper;
+        layout
+    }
+
+    /// Calls `visit(row, column)` for every Jacobian entry an element touches.
+    fn for_each_entry(
+        &self,
+        anchor: usize,
+        fairlead: usize,
+        element: usize,
+        mut visit: impl FnMut(usize, usize),
+    ) {
+        for row_node in [anchor, fairlead] {
+            for r in self.equation_row[row_node].iter().flatten() {
+                for col_node in [anchor, fairlead] {
+                    for c in self.position_column[col_node].iter().flatten() {
+                        visit(*r, *c);
+                    }
+                }
+                if let Some(c) = self.length_column[element] {
+                    visit(*r, c);
+                }
+            }
+        }
+    }
+}
+
+/// The warm state of a system's equilibrium: call [`Equilibrium::solve`] after changing
+/// vessel positions; each solve starts from the last converged state.
+#[derive(Debug, Clone)]
+pub struct Equilibrium {
+    system: System,
+    layout: Layout,
+    /// Current node positions (vessel and fix nodes as set; iterated coordinates as solved).
+    positions: Vec<[f64; 3]>,
+    /// Current unstretched lengths.
+    lengths: Vec<f64>,
+    /// Per element, the last converged (H, V).
+    guesses: Vec<Option<(f64, f64)>>,
+    jacobian: BandedMatrix,
+    element_options: ElementOptions,
+}
+
+impl Equilibrium {
+    /// Prepares the solve of `system`, starting from the deck's positions and guesses.
+    pub fn new(system: System) -> Equilibrium {
+        let layout = Layout::new(&system);
+        let n = system.unknowns.len();
+        let jacobian = BandedMatrix::new(n, layout.lower, layout.upper);
+        Equilibrium {
+            positions: system.nodes.iter().map(|n| n.position).collect(),
+            lengths: system.elements.iter().map(|e| e.properties.L).collect(),
+            guesses: vec![None; system.elements.len()],
+            layout,
+            jacobian,
+            system,
+            element_options: ElementOptions::default(),
+        }
+    }
+
+    /// The system being solved.
+    pub fn system(&self) -> &System {
+        &self.system
+    }
+
+    /// The half-bandwidths (lower, upper) of the outer Jacobian after ordering.
+    pub fn bandwidths(&self) -> (usize, usize) {
+        (self.layout.lower, self.layout.upper)
+    }
+
+    /// Moves a (non-iterated) node, e.g. a Vessel node, to `position` [m].
+    pub fn set_position(&mut self, node: usize, position: [f64; 3]) -> Result<(), SolveError> {
+        if position.iter().any(|x| !x.is_finite()) {
+            return Err(SolveError::BadInput {
+                message: format!(
+                    "node {}: position {position:?} is not finite",
+                    self.system.nodes[node].id
+                ),
+            });
+        }
+        for (k, &x) in position.iter().enumerate() {
+            if !self.system.nodes[node].iterated[k] {
+                self.positions[node][k] = x;
+            }
+        }
+        Ok(())
+    }
+
+    /// The current node positions [m].
+    pub fn positions(&self) -> &[[f64; 3]] {
+        &self.positions
+    }
+
+    /// Solves the force balance from the current state.
+    pub fn solve(&mut self) -> Result<Solution, SolveError> {
+        let settings = self.system.settings;
+        let n = self.system.unknowns.len();
+        let mut x = self.unknown_values();
+        let mut jacobian = std::mem::replace(&mut self.jacobian, BandedMatrix::new(0, 0, 0));
+        let mut spare = jacobian.clone();
+        let mut eval = self.evaluate(&x, Some(&mut jacobian))?;
+        let mut iterations = 0;
+        let mut step = vec![0.0; n];
+        let mut trial_step = vec![0.0; n];
+        let outcome = loop {
+            let (residual, worst) = self.residual_norm(&eval);
+            if residual <= settings.tolerance {
+                self.accept(&x, &eval);
+                break self.finish(eval, iterations, residual);
+            }
+            if iterations >= settings.max_iterations {
+                break Err(SolveError::NoConvergence {
+                    iterations,
+                    residual,
+                    worst,
+                });
+            }
+            iterations += 1;
+            if let Err(e) = jacobian.factor() {
+                break Err(self.singular(e));
+            }
+            for (s, r) in step.iter_mut().zip(&eval.residual) {
+                *s = -r;
+            }
+            if let Err(e) = jacobian.solve(&mut step) {
+                break Err(self.singular(e));
+            }
+            let step_norm = norm(&step);
+            // Keep iterated lengths positive: at most a tenfold shrink per step.
+            let mut alpha: f64 = 1.0;
+            for (c, u) in self.layout.column_unknown.iter().enumerate() {
+                if let Unknown::Length { .. } = u {
+                    if step[c] < -0.9 * x[c] {
+                        alpha = alpha.min(-0.9 * x[c] / step[c]);
+                    }
+                }
+            }
+            let mut accepted = None;
+            let mut last_error = None;
+            for _ in 0..30 {
+                let trial: Vec<f64> = x.iter().zip(&step).map(|(a, d)| a + alpha * d).collect();
+                match self.evaluate(&trial, Some(&mut spare)) {
+                    Ok(t) => {
+                        // Natural monotonicity test (Deuflhard): the trial residual, mapped
+                        // through this iterate's Jacobian, must give a shorter Newton step.
+                        for (s, r) in trial_step.iter_mut().zip(&t.residual) {
+                            *s = -r;
+                        }
+                        let shorter = jacobian.solve(&mut trial_step).is_ok()
+                            && norm(&trial_step) <= (1.0 - alpha / 2.0) * step_norm;
+                        if shorter || self.residual_norm(&t).0 <= settings.tolerance {
+                            accepted = Some((trial, t));
+                            break;
+                        }
+                    }
+                    Err(e) => last_error = Some(e),
+                }
+                alpha *= 0.5;
+            }
+            let Some((trial, trial_eval)) = accepted else {
+                if let Some(e) = last_error {
+                    break Err(e);
+                }
+                let (residual, worst) = self.residual_norm(&eval);
+                break Err(SolveError::NoConvergence {
+                    iterations,
+                    residual,
+                    worst,
+                });
+            };
+            x = trial;
+            eval = trial_eval;
+            std::mem::swap(&mut jacobian, &mut spare);
+            self.accept(&x, &eval);
+        };
+        self.jacobian = jacobian;
+        outcome
+    }
+
+    fn singular(&self, error: BandedError) -> SolveError {
+        let unknown = match error {
+            BandedError::Singular { column, .. } => self
+                .layout
+                .column_unknown
+                .get(column)
+                .map(|u| self.system.describe(*u))
+                .unwrap_or_else(|| format!("unknown {column}")),
+            other => format!("{other:?}"),
+        };
+        SolveError::Singular { unknown }
+    }
+
+    /// The current values of the unknowns, in column order.
+    fn unknown_values(&self) -> Vec<f64> {
+        self.layout
+            .column_unknown
+            .iter()
+            .map(|u| match *u {
+                Unknown::Position { node, axis } => self.positions[node][axis as usize],
+                Unknown::Length { element } => self.lengths[element],
+            })
+            .collect()
+    }
+
+    /// Writes the unknowns into positions and lengths.
+    fn apply(&self, x: &[f64], positions: &mut [[f64; 3]], lengths: &mut [f64]) {
+        for (c, u) in self.layout.column_unknown.iter().enumerate() {
+            match *u {
+                Unknown::Position { node, axis } => positions[node][axis as usize] = x[c],
+                Unknown::Length { element } => lengths[element] = x[c],
+            }
+        }
+    }
+
+    /// Keeps the state of an accepted iterate (positions, lengths, element warm starts).
+    fn accept(&mut self, x: &[f64], eval: &Evaluation) {
+        let mut positions = std::mem::take(&mut self.positions);
+        let mut lengths = std::mem::take(&mut self.lengths);
+        self.apply(x, &mut positions, &mut lengths);
+        self.positions = positions;
+        self.lengths = lengths;
+        for (g, e) in self.guesses.iter_mut().zip(&eval.elements) {
+            if e.solution.H > 0.0 {
+                *g = Some((e.solution.H, e.solution.V));
+            }
+        }
+    }
+
+    /// Largest residual over the force scale, and where it is.
+    fn residual_norm(&self, eval: &Evaluation) -> (f64, (usize, Axis)) {
+        let mut worst = (0.0, (0, Axis::X));
+        for q in &self.system.equations {
+            let r = self.layout.equation_row[q.node][q.axis as usize].expect("equation row");
+            let value = eval.residual[r].abs() / eval.force_scale;
+            if value >= worst.0 {
+                worst = (value, (self.system.nodes[q.node].id, q.axis));
+            }
+        }
+        worst
+    }
+
+    /// Solves every element at the state `x` and forms the residuals (and, if asked, the
+    /// Jacobian into `self.jacobian`).
+    fn evaluate(
+        &self,
+        x: &[f64],
+        mut jacobian: Option<&mut BandedMatrix>,
+    ) -> Result<Evaluation, SolveError> {
+        let mut positions = self.positions.clone();
+        let mut lengths = self.lengths.clone();
+        self.apply(x, &mut positions, &mut lengths);
+        let system = &self.system;
+        let mut elements = Vec::with_capacity(system.elements.len());
+        let mut line_forces = vec![[0.0; 3]; system.nodes.len()];
+        let mut force_scale: f64 = 0.0;
+        if let Some(j) = jacobian.as_deref_mut() {
+            j.clear();
+        }
+        for (i, e) in system.elements.iter().enumerate() {
+            let (ra, rf) = (positions[e.anchor], positions[e.fairlead]);
+            let d = [rf[0] - ra[0], rf[1] - ra[1], rf[2] - ra[2]];
+            let l = (d[0] * d[0] + d[1] * d[1]).sqrt();
+            let h = d[2];
+            let direction = if l > 0.0 {
+                [d[0] / l, d[1] / l]
+            } else {
+                [1.0, 0.0]
+            };
+            let props = LineProperties {
+                L: lengths[i],
+                ..e.properties
+            };
+            let solution = element::solve(l, h, &props, self.guesses[i], &self.element_options)
+                .map_err(|error| SolveError::Element {
+                    element: e.id,
+                    error,
+                })?;
+            let state = ElementState {
+                l,
+                h,
+                direction,
+                L: lengths[i],
+                solution,
+            };
+            let ff = state.fairlead_force();
+            let fa = state.anchor_force();
+            for k in 0..3 {
+                line_forces[e.fairlead][k] += ff[k];
+                line_forces[e.anchor][k] += fa[k];
+            }
+            force_scale = force_scale
+                .max(solution.fairlead_tension())
+                .max(solution.anchor_tension());
+            if let Some(j) = jacobian.as_deref_mut() {
+                add_element_jacobian(j, &self.layout, e, i, &state, &props);
+            }
+            elements.push(state);
+        }
+        let mut residual = vec![0.0; system.equations.len()];
+        for q in &system.equations {
+            let node = &system.nodes[q.node];
+            let k = q.axis as usize;
+            let given = node.force[k].unwrap_or(0.0);
+            let weight = if q.axis == Axis::Z {
+                -node.mass * system.environment.g
+                    + system.environment.rho * system.environment.g * node.displaced_volume
+            } else {
+                0.0
+            };
+            force_scale = force_scale.max(given.abs()).max(weight.abs());
+            let r = self.layout.equation_row[q.node][k].expect("equation row");
+            // Eq. 16: line forces + external force + weight and buoyancy = 0.
+            residual[r] = line_forces[q.node][k] + given + weight;
+        }
+        Ok(Evaluation {
+            elements,
+            residual,
+            line_forces,
+            force_scale: force_scale.max(f64::MIN_POSITIVE),
+        })
+    }
+
+    /// The solution at an accepted, converged evaluation: reactions and the seabed check.
+    fn finish(
+        &self,
+        eval: Evaluation,
+        iterations: usize,
+        residual: f64,
+    ) -> Result<Solution, SolveError> {
+        let system = &self.system;
+        let env = system.environment;
+        for (i, node) in system.nodes.iter().enumerate() {
+            let z = self.positions[i][2];
+            if node.iterated[2] && z < -env.depth * (1.0 + 1e-9) {
+                return Err(SolveError::BelowSeabed {
+                    node: node.id,
+                    z,
+                    depth: env.depth,
+                });
+            }
+        }
+        let node_forces = system
+            .nodes
+            .iter()
+            .enumerate()
+            .map(|(i, node)| {
+                let weight = [
+                    0.0,
+                    0.0,
+                    -node.mass * env.g + env.rho * env.g * node.displaced_volume,
+                ];
+                [0, 1, 2].map(|k| node.force[k].unwrap_or(-(eval.line_forces[i][k] + weight[k])))
+            })
+            .collect();
+        Ok(Solution {
+            positions: self.positions.clone(),
+            elements: eval.elements,
+            node_forces,
+            iterations,
+            residual,
+            force_scale: eval.force_scale,
+        })
+    }
+}
+
+fn norm(v: &[f64]) -> f64 {
+    v.iter().map(|x| x * x).sum::<f64>().sqrt()
+}
+
+/// Adds one element's contribution to the Jacobian of the node force balances:
+/// d(line force on its end nodes)/d(end positions, length), by the chain rule through the
+/// element's end-force sensitivities and the direction psi (Eqs. 12-16).
+fn add_element_jacobian(
+    jacobian: &mut BandedMatrix,
+    layout: &Layout,
+    e: &crate::model::Element,
+    index: usize,
+    state: &ElementState,
+    props: &LineProperties,
+) {
+    let s = state.solution.sensitivity(props);
+    let [ex, ey] = state.direction;
+    let l = state.l;
+    // d(l)/d(r_f) = (ex, ey, 0), d(h)/d(r_f) = (0, 0, 1); d/d(r_a) = -d/d(r_f).
+    let span_gradient = |row: [f64; 2]| [row[0] * ex, row[0] * ey, row[1]];
+    let (dH, dV, dHA, dVA) = (
+        span_gradient(s.spans[0]),
+        span_gradient(s.spans[1]),
+        span_gradient(s.spans[2]),
+        span_gradient(s.spans[3]),
+    );
+    // d(H e)/d(r_f) = e dH^T + H (I - e e^T)/l; at l = 0 the lateral stiffness is isotropic:
+    // H e = (H/l) d_xy with H/l -> dH/dl.
+    let projector = |H: f64, dHdl: f64| -> [[f64; 2]; 2] {
+        if l > 0.0 {
+            let k = H / l;
+            [
+                [k * (1.0 - ex * ex), -k * ex * ey],
+                [-k * ex * ey, k * (1.0 - ey * ey)],
+            ]
+        } else {
+            [[dHdl, 0.0], [0.0, dHdl]]
+        }
+    };
+    let (pf, pa) = (
+        projector(state.solution.H, s.spans[0][0]),
+        projector(state.solution.HA, s.spans[2][0]),
+    );
+    let at_zero = l == 0.0;
+    // Blocks: rows = force components on the node, columns = fairlead coordinates.
+    let mut fairlead_block = [[0.0; 3]; 3];
+    let mut anchor_block = [[0.0; 3]; 3];
+    let e_vec = [ex, ey];
+    for a in 0..2 {
+        for b in 0..3 {
+            let direct_f = if at_zero { 0.0 } else { e_vec[a] * dH[b] };
+            let direct_a = if at_zero { 0.0 } else { e_vec[a] * dHA[b] };
+            let proj_f = if b < 2 { pf[a][b] } else { 0.0 };
+            let proj_a = if b < 2 { pa[a][b] } else { 0.0 };
+            fairlead_block[a][b] = -(direct_f + proj_f);
+            anchor_block[a][b] = direct_a + proj_a;
+        }
+    }
+    for b in 0..3 {
+        fairlead_block[2][b] = -dV[b];
+        anchor_block[2][b] = dVA[b];
+    }
+    let length_fairlead = [-ex * s.length[0], -ey * s.length[0], -s.length[1]];
+    let length_anchor = [ex * s.length[2], ey * s.length[2], s.length[3]];
+    for (row_node, block, dL) in [
+        (e.fairlead, &fairlead_block, &length_fairlead),
+        (e.anchor, &anchor_block, &length_anchor),
+    ] {
+        for a in 0..3 {
+            let Some(r) = layout.equation_row[row_node][a] else {
+                continue;
+            };
+            // The band was sized from these same entries (Layout::new), so `add` cannot
+            // fail; were it to, Newton would stall and report, never return a wrong answer.
+            let mut add = |c: usize, value: f64| {
+                let added = jacobian.add(r, c, value);
+                debug_assert!(added.is_ok(), "{added:?}");
+            };
+            for (b, &value) in block[a].iter().enumerate() {
+                if let Some(c) = layout.position_column[e.fairlead][b] {
+                    add(c, value);
+                }
+                if let Some(c) = layout.position_column[e.anchor][b] {
+                    add(c, -value);
+                }
+            }
+            if let Some(c) = layout.length_column[index] {
+                add(c, dL[a]);
+            }
+        }
+    }
+}
