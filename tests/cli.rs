@@ -127,3 +127,112 @@ fn bad_arguments_are_clear_errors() {
     assert_ne!(code, 0);
     assert!(err.contains("required"), "{err}");
 }
+
+fn deck(name: &str) -> String {
+    format!("{}/tests/data/decks/{name}", env!("CARGO_MANIFEST_DIR"))
+}
+
+#[test]
+fn solve_json_has_the_documented_keys() {
+    let (code, out, err) = msqs(&["solve", &deck("fig4.map"), "--json", "--profile", "5"]);
+    assert_eq!(code, 0, "{err}");
+    let v: Value = serde_json::from_str(&out).unwrap();
+    let nodes = v["nodes"].as_array().unwrap();
+    assert_eq!(nodes.len(), 4);
+    for key in ["id", "kind", "x", "y", "z", "Fx", "Fy", "Fz"] {
+        assert!(nodes[0].get(key).is_some(), "node key {key}");
+    }
+    let elements = v["elements"].as_array().unwrap();
+    assert_eq!(elements.len(), 3);
+    for key in [
+        "id", "anchor", "fairlead", "l", "h", "L", "H", "V", "HA", "VA", "LB", "T_fair", "T_anch",
+    ] {
+        assert!(elements[0].get(key).is_some(), "element key {key}");
+    }
+    assert_eq!(elements[1]["profile"].as_array().unwrap().len(), 5);
+    assert!(v["solver"]["iterations"].as_u64().unwrap() > 0);
+    assert!(v["solver"]["residual"].as_f64().unwrap() < 1e-9);
+    // Fig. 4: node 1 FX = 158,079 N (paper sign: the reaction applied to the node).
+    assert!((nodes[0]["Fx"].as_f64().unwrap() - 158_079.4).abs() < 1.0);
+}
+
+#[test]
+fn solve_pose_moves_the_vessel_nodes() {
+    let args = |pose: &str| {
+        let (code, out, err) = msqs(&[
+            "solve",
+            &deck("OC3Hywind_MAP.dat"),
+            "--depth",
+            "320",
+            "--g",
+            "9.80665",
+            "--json",
+            "--pose",
+            pose,
+        ]);
+        assert_eq!(code, 0, "{err}");
+        serde_json::from_str::<Value>(&out).unwrap()
+    };
+    let moved = args("10,0,0,0,0,90");
+    let node2 = &moved["nodes"][1];
+    assert_eq!(node2["kind"], "vessel");
+    // (5.2, 0, -70) yawed 90 degrees, then surged 10 m: (10, 5.2, -70).
+    assert!((node2["x"].as_f64().unwrap() - 10.0).abs() < 1e-9);
+    assert!((node2["y"].as_f64().unwrap() - 5.2).abs() < 1e-9);
+    let (code, _, err) = msqs(&["solve", &deck("fig4.map"), "--pose", "1,2,3"]);
+    assert_eq!(code, 2);
+    assert!(err.contains("x,y,z,roll,pitch,yaw"), "{err}");
+}
+
+#[test]
+fn solve_table_and_plot() {
+    let dir = std::env::temp_dir().join(format!("msqs-plot-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let svg = dir.join("fig8.svg");
+    let (code, out, err) = msqs(&["solve", &deck("fig8.map"), "--plot", svg.to_str().unwrap()]);
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        out.contains("T_fair [N]") && out.contains("outer Newton iterations"),
+        "{out}"
+    );
+    assert!(err.contains("node 2: X and FX are both `#`"), "{err}");
+    let text = std::fs::read_to_string(&svg).unwrap();
+    assert!(text.starts_with("<svg") && text.matches("<polyline").count() == 18);
+    let (code, _, err) = msqs(&["solve", &deck("fig8.map"), "--plot", "x.png"]);
+    assert_eq!(code, 2);
+    assert!(err.contains("only .svg"), "{err}");
+}
+
+#[test]
+fn check_reports_unknowns_and_equations() {
+    let (code, out, err) = msqs(&["check", &deck("fig4.map")]);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains("unknowns (5): node 2 X, node 2 Y, node 2 Z, element 2 L, element 3 L"));
+    assert!(out.contains("equations (5): node 2 FX, node 2 FY, node 2 FZ, node 3 FZ, node 4 FZ"));
+}
+
+#[test]
+fn bad_decks_are_errors_with_their_reason() {
+    let dir = std::env::temp_dir().join(format!("msqs-decks-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    // Fig. 4 with node 3's FZ left to the solver: one equation short.
+    let text = std::fs::read_to_string(deck("fig4.map")).unwrap().replace(
+        "3 Vessel 20 20 -10 0 0 # # 500000",
+        "3 Vessel 20 20 -10 0 0 # # #",
+    );
+    let short = dir.join("short.map");
+    std::fs::write(&short, text).unwrap();
+    let (code, _, err) = msqs(&["check", short.to_str().unwrap()]);
+    assert_eq!(code, 2);
+    assert!(err.contains("5 unknowns but 4 equations"), "{err}");
+    assert!(
+        err.contains("node 2 X") && err.contains("node 4 FZ"),
+        "{err}"
+    );
+    let (code, _, err) = msqs(&["solve", &deck("OC3Hywind_MAP.dat")]);
+    assert_eq!(code, 2);
+    assert!(err.contains("--depth"), "{err}");
+    let (code, _, err) = msqs(&["solve", "/nonexistent.map"]);
+    assert_eq!(code, 2);
+    assert!(err.contains("cannot read"), "{err}");
+}

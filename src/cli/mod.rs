@@ -1,0 +1,4 @@
+//! The subcommands of the `msqs` binary.
+pub mod element;
+pub mod plot;
+pub mod solve;

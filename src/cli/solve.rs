@@ -1,0 +1,383 @@
+//! `msqs solve DECK` and `msqs check DECK`.
+#![allow(non_snake_case)]
+
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use clap::Args;
+use msqs::catenary::{profile_point, LineProperties};
+use msqs::deck::{self, NodeKind};
+use msqs::equilibrium::{ElementState, Equilibrium, Solution};
+use msqs::model::{EnvironmentSettings, System};
+use msqs::vessel::Pose;
+use serde_json::{json, Value};
+
+/// Where the deck's water and gravity come from.
+#[derive(Args, Clone)]
+pub struct EnvironmentArgs {
+    /// Water depth [m]; the seabed is z = -depth. Default: the depth of the deepest Fix node
+    /// (required for MAP++ decks that write `depth`).
+    #[arg(long, value_name = "D")]
+    depth: Option<f64>,
+    /// Water density [kg/m^3] (default 1025).
+    #[arg(long, value_name = "R")]
+    rho: Option<f64>,
+    /// Gravity [m/s^2] (default 9.81; OpenFAST uses 9.80665).
+    #[arg(long, value_name = "G")]
+    g: Option<f64>,
+}
+
+#[derive(Args)]
+pub struct CheckArgs {
+    /// The deck file.
+    deck: PathBuf,
+    #[command(flatten)]
+    environment: EnvironmentArgs,
+}
+
+#[derive(Args)]
+pub struct SolveArgs {
+    /// The deck file.
+    deck: PathBuf,
+    #[command(flatten)]
+    environment: EnvironmentArgs,
+    /// Displace the Vessel nodes as one rigid body about the origin: x,y,z [m] and roll,pitch,yaw
+    /// [deg]. A vessel point p (deck coordinates) goes to (x, y, z) + R p with
+    /// R = Rz(yaw) Ry(pitch) Rx(roll): roll about x first, then pitch about y, then yaw about z,
+    /// about fixed global axes.
+    #[arg(
+        long,
+        value_name = "x,y,z,roll,pitch,yaw",
+        allow_negative_numbers = true
+    )]
+    pose: Option<String>,
+    /// Print JSON instead of tables.
+    #[arg(long)]
+    json: bool,
+    /// Draw the line profiles (side view x-z and plan view x-y) into FILE (.svg).
+    #[arg(long, value_name = "FILE")]
+    plot: Option<PathBuf>,
+    /// Add N points (s, x, y, z, T) of each element's profile in global coordinates (N >= 2).
+    #[arg(long, value_name = "N")]
+    profile: Option<usize>,
+    /// Outer tolerance: the largest node force residual relative to the force scale [-].
+    #[arg(long)]
+    tolerance: Option<f64>,
+    /// Outer Newton iteration limit.
+    #[arg(long)]
+    max_iterations: Option<usize>,
+}
+
+/// Reads and converts a deck, printing every warning to stderr.
+fn load(path: &Path, env: &EnvironmentArgs) -> Result<System, String> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+    let parsed = deck::parse(&text).map_err(|e| format!("{}: {e}", path.display()))?;
+    for w in &parsed.warnings {
+        eprintln!("msqs: {}: {w}", path.display());
+    }
+    let settings = EnvironmentSettings {
+        depth: env.depth,
+        rho: env.rho,
+        g: env.g,
+    };
+    let mut warnings = Vec::new();
+    let system = System::from_deck(&parsed.deck, &settings, &mut warnings)
+        .map_err(|e| format!("{}: {e}", path.display()))?;
+    for w in &warnings {
+        eprintln!("msqs: warning: {}: {w}", path.display());
+    }
+    Ok(system)
+}
+
+fn kind_name(kind: NodeKind) -> &'static str {
+    match kind {
+        NodeKind::Fix => "fix",
+        NodeKind::Connect => "connect",
+        NodeKind::Vessel => "vessel",
+    }
+}
+
+pub fn check(args: &CheckArgs) -> Result<ExitCode, String> {
+    let system = load(&args.deck, &args.environment)?;
+    let env = system.environment;
+    println!(
+        "{}: {} nodes, {} elements; depth {} m, rho {} kg/m^3, g {} m/s^2",
+        args.deck.display(),
+        system.nodes.len(),
+        system.elements.len(),
+        env.depth,
+        env.rho,
+        env.g
+    );
+    let unknowns: Vec<String> = system
+        .unknowns
+        .iter()
+        .map(|u| system.describe(*u))
+        .collect();
+    let equations: Vec<String> = system
+        .equations
+        .iter()
+        .map(|q| format!("node {} F{}", system.nodes[q.node].id, q.axis.name()))
+        .collect();
+    println!("unknowns ({}): {}", unknowns.len(), list(&unknowns));
+    println!("equations ({}): {}", equations.len(), list(&equations));
+    let seabed: Vec<String> = system
+        .elements
+        .iter()
+        .filter(|e| e.properties.anchor_on_seabed)
+        .map(|e| e.id.to_string())
+        .collect();
+    println!("elements that may rest on the seabed: {}", list(&seabed));
+    if system.unknowns.is_empty() {
+        println!("no outer loop: every element is solved on its own");
+    }
+    println!("ok: the counts match");
+    Ok(ExitCode::SUCCESS)
+}
+
+fn list(items: &[String]) -> String {
+    if items.is_empty() {
+        "none".to_string()
+    } else {
+        items.join(", ")
+    }
+}
+
+/// Parses `x,y,z,roll,pitch,yaw` (angles in degrees).
+fn parse_pose(text: &str) -> Result<Pose, String> {
+    let values: Vec<f64> = text
+        .split(',')
+        .map(|t| t.trim().parse::<f64>())
+        .collect::<Result<_, _>>()
+        .map_err(|_| format!("--pose expects six numbers x,y,z,roll,pitch,yaw, got {text:?}"))?;
+    if values.len() != 6 || values.iter().any(|v| !v.is_finite()) {
+        return Err(format!(
+            "--pose expects six finite numbers x,y,z,roll,pitch,yaw, got {text:?}"
+        ));
+    }
+    Ok(Pose {
+        translation: [values[0], values[1], values[2]],
+        rotation: [values[3], values[4], values[5]].map(f64::to_radians),
+    })
+}
+
+pub fn run(args: &SolveArgs) -> Result<ExitCode, String> {
+    if let Some(n) = args.profile {
+        if n < 2 {
+            return Err(format!("--profile needs at least 2 points, got {n}"));
+        }
+    }
+    if let Some(plot) = &args.plot {
+        if plot.extension().and_then(|e| e.to_str()) != Some("svg") {
+            return Err(format!(
+                "--plot {}: only .svg output is supported",
+                plot.display()
+            ));
+        }
+    }
+    let pose = args.pose.as_deref().map(parse_pose).transpose()?;
+    let mut system = load(&args.deck, &args.environment)?;
+    if let Some(t) = args.tolerance {
+        if !(t > 0.0 && t < 1.0) {
+            return Err(format!("--tolerance must be in (0, 1), got {t}"));
+        }
+        system.settings.tolerance = t;
+    }
+    if let Some(n) = args.max_iterations {
+        system.settings.max_iterations = n.max(1);
+    }
+    let vessels = system.vessel_nodes();
+    let mut equilibrium = Equilibrium::new(system);
+    if let Some(pose) = pose {
+        for &i in &vessels {
+            let p = pose.apply(equilibrium.system().nodes[i].position);
+            equilibrium.set_position(i, p).map_err(|e| e.to_string())?;
+        }
+    }
+    let solution = match equilibrium.solve() {
+        Ok(s) => s,
+        Err(e) => {
+            eprintln!("msqs: {}: {e}", args.deck.display());
+            return Ok(ExitCode::from(1));
+        }
+    };
+    let system = equilibrium.system();
+    if let Some(path) = &args.plot {
+        let svg = super::plot::svg(system, &solution, &args.deck.display().to_string());
+        std::fs::write(path, svg).map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+        eprintln!("msqs: wrote the profile plot to {}", path.display());
+    }
+    if args.json {
+        let out = solution_json(system, &solution, args.profile);
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&out).expect("JSON of numbers")
+        );
+    } else {
+        print_tables(system, &solution, args.profile);
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `n` points of an element's profile in global coordinates (Eq. 15).
+pub fn global_profile(
+    system: &System,
+    solution: &Solution,
+    index: usize,
+    n: usize,
+) -> Vec<[f64; 5]> {
+    let e = &system.elements[index];
+    let state: &ElementState = &solution.elements[index];
+    let props = LineProperties {
+        L: state.L,
+        ..e.properties
+    };
+    let anchor = solution.positions[e.anchor];
+    (0..n)
+        .map(|k| {
+            let s = state.L * k as f64 / (n - 1) as f64;
+            let q = profile_point(
+                state.solution.H,
+                state.solution.V,
+                state.solution.regime,
+                &props,
+                state.l,
+                s,
+            );
+            [
+                s,
+                anchor[0] + q.x * state.direction[0],
+                anchor[1] + q.x * state.direction[1],
+                anchor[2] + q.z,
+                q.T,
+            ]
+        })
+        .collect()
+}
+
+fn solution_json(system: &System, s: &Solution, profile: Option<usize>) -> Value {
+    let env = system.environment;
+    let nodes: Vec<Value> = system
+        .nodes
+        .iter()
+        .enumerate()
+        .map(|(i, n)| {
+            let p = s.positions[i];
+            let f = s.node_forces[i];
+            json!({"id": n.id, "kind": kind_name(n.kind), "x": p[0], "y": p[1], "z": p[2],
+                   "Fx": f[0], "Fy": f[1], "Fz": f[2]})
+        })
+        .collect();
+    let elements: Vec<Value> = system
+        .elements
+        .iter()
+        .enumerate()
+        .map(|(i, e)| {
+            let st = &s.elements[i];
+            let x = &st.solution;
+            let mut v = json!({
+                "id": e.id, "anchor": system.nodes[e.anchor].id,
+                "fairlead": system.nodes[e.fairlead].id,
+                "l": st.l, "h": st.h, "L": st.L, "H": x.H, "V": x.V, "HA": x.HA, "VA": x.VA,
+                "LB": x.LB, "T_fair": x.fairlead_tension(), "T_anch": x.anchor_tension(),
+                "regime": x.regime.id(),
+            });
+            if let Some(n) = profile {
+                v["profile"] = global_profile(system, s, i, n)
+                    .iter()
+                    .map(|p| json!({"s": p[0], "x": p[1], "y": p[2], "z": p[3], "T": p[4]}))
+                    .collect();
+            }
+            v
+        })
+        .collect();
+    json!({
+        "environment": {"depth": env.depth, "rho": env.rho, "g": env.g},
+        "nodes": nodes,
+        "elements": elements,
+        "solver": {"iterations": s.iterations, "residual": s.residual},
+    })
+}
+
+fn print_tables(system: &System, s: &Solution, profile: Option<usize>) {
+    let env = system.environment;
+    println!(
+        "environment: depth {} m, rho {} kg/m^3, g {} m/s^2",
+        env.depth, env.rho, env.g
+    );
+    println!();
+    println!(
+        "{:>4} {:>5} {:>5} {:>10} {:>10} {:>10} {:>13} {:>13} {:>13} {:>13} {:>9} {:>13} {:>13}  regime",
+        "elem", "anch", "fair", "l [m]", "h [m]", "L [m]", "H [N]", "V [N]", "HA [N]", "VA [N]",
+        "L_B [m]", "T_fair [N]", "T_anch [N]"
+    );
+    for (i, e) in system.elements.iter().enumerate() {
+        let st = &s.elements[i];
+        let x = &st.solution;
+        println!(
+            "{:>4} {:>5} {:>5} {:>10.3} {:>10.3} {:>10.3} {:>13.1} {:>13.1} {:>13.1} {:>13.1} {:>9.3} {:>13.1} {:>13.1}  {}",
+            e.id,
+            system.nodes[e.anchor].id,
+            system.nodes[e.fairlead].id,
+            st.l,
+            st.h,
+            st.L,
+            x.H,
+            x.V,
+            x.HA,
+            x.VA,
+            x.LB,
+            x.fairlead_tension(),
+            x.anchor_tension(),
+            x.regime
+        );
+    }
+    println!();
+    println!(
+        "{:>4} {:>8} {:>12} {:>12} {:>12} {:>14} {:>14} {:>14}",
+        "node", "kind", "x [m]", "y [m]", "z [m]", "Fx [N]", "Fy [N]", "Fz [N]"
+    );
+    for (i, n) in system.nodes.iter().enumerate() {
+        let p = s.positions[i];
+        let f = s.node_forces[i];
+        println!(
+            "{:>4} {:>8} {:>12.4} {:>12.4} {:>12.4} {:>14.1} {:>14.1} {:>14.1}",
+            n.id,
+            kind_name(n.kind),
+            p[0],
+            p[1],
+            p[2],
+            f[0],
+            f[1],
+            f[2]
+        );
+    }
+    println!("(node F: the external force on the node, paper Eq. 16 sign: a reaction at Fix and");
+    println!(" Vessel nodes; the load the lines put on a vessel node is -F)");
+    println!();
+    if s.iterations == 0 {
+        println!("solver: no outer loop needed (no Connect nodes, no iterated lengths)");
+    } else {
+        println!(
+            "solver: {} outer Newton iterations, largest node residual {:.2e} of the force scale {:.4e} N",
+            s.iterations, s.residual, s.force_scale
+        );
+    }
+    if let Some(n) = profile {
+        for (i, e) in system.elements.iter().enumerate() {
+            println!();
+            println!("element {} profile:", e.id);
+            println!(
+                "  {:>10} {:>12} {:>12} {:>12} {:>14}",
+                "s [m]", "x [m]", "y [m]", "z [m]", "T [N]"
+            );
+            for p in global_profile(system, s, i, n) {
+                println!(
+                    "  {:>10.3} {:>12.4} {:>12.4} {:>12.4} {:>14.1}",
+                    p[0], p[1], p[2], p[3], p[4]
+                );
+            }
+        }
+    }
+}
