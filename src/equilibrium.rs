@@ -38,6 +38,81 @@ impl ElementState {
         let s = &self.solution;
         [s.HA * self.direction[0], s.HA * self.direction[1], s.VA]
     }
+
+    /// How the line forces on the element's end nodes change with the fairlead position (the
+    /// anchor position enters with the opposite sign) and with the unstretched length: the
+    /// chain rule through the element's end-force sensitivities and the direction psi
+    /// (Eqs. 12-16).
+    pub fn force_gradients(&self, props: &LineProperties) -> ForceGradients {
+        let s = self.solution.sensitivity(props);
+        let [ex, ey] = self.direction;
+        let l = self.l;
+        // d(l)/d(r_f) = (ex, ey, 0), d(h)/d(r_f) = (0, 0, 1); d/d(r_a) = -d/d(r_f).
+        let span_gradient = |row: [f64; 2]| [row[0] * ex, row[0] * ey, row[1]];
+        let (dH, dV, dHA, dVA) = (
+            span_gradient(s.spans[0]),
+            span_gradient(s.spans[1]),
+            span_gradient(s.spans[2]),
+            span_gradient(s.spans[3]),
+        );
+        // d(H e)/d(r_f) = e dH^T + H (I - e e^T)/l; at l = 0 the lateral stiffness is isotropic:
+        // H e = (H/l) d_xy with H/l -> dH/dl.
+        let projector = |H: f64, dHdl: f64| -> [[f64; 2]; 2] {
+            if l > 0.0 {
+                let k = H / l;
+                [
+                    [k * (1.0 - ex * ex), -k * ex * ey],
+                    [-k * ex * ey, k * (1.0 - ey * ey)],
+                ]
+            } else {
+                [[dHdl, 0.0], [0.0, dHdl]]
+            }
+        };
+        let (pf, pa) = (
+            projector(self.solution.H, s.spans[0][0]),
+            projector(self.solution.HA, s.spans[2][0]),
+        );
+        let at_zero = l == 0.0;
+        // Blocks: rows = force components on the node, columns = fairlead coordinates.
+        let mut fairlead_block = [[0.0; 3]; 3];
+        let mut anchor_block = [[0.0; 3]; 3];
+        let e_vec = [ex, ey];
+        for a in 0..2 {
+            for b in 0..3 {
+                let direct_f = if at_zero { 0.0 } else { e_vec[a] * dH[b] };
+                let direct_a = if at_zero { 0.0 } else { e_vec[a] * dHA[b] };
+                let proj_f = if b < 2 { pf[a][b] } else { 0.0 };
+                let proj_a = if b < 2 { pa[a][b] } else { 0.0 };
+                fairlead_block[a][b] = -(direct_f + proj_f);
+                anchor_block[a][b] = direct_a + proj_a;
+            }
+        }
+        for b in 0..3 {
+            fairlead_block[2][b] = -dV[b];
+            anchor_block[2][b] = dVA[b];
+        }
+        let length_fairlead = [-ex * s.length[0], -ey * s.length[0], -s.length[1]];
+        let length_anchor = [ex * s.length[2], ey * s.length[2], s.length[3]];
+        ForceGradients {
+            fairlead: fairlead_block,
+            anchor: anchor_block,
+            length_fairlead,
+            length_anchor,
+        }
+    }
+}
+
+/// Derivatives of the line forces an element puts on its end nodes [N/m].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ForceGradients {
+    /// d(force on the fairlead node)/d(fairlead position); d/d(anchor position) is its negative.
+    pub fairlead: [[f64; 3]; 3],
+    /// d(force on the anchor node)/d(fairlead position); d/d(anchor position) is its negative.
+    pub anchor: [[f64; 3]; 3],
+    /// d(force on the fairlead node)/dL.
+    pub length_fairlead: [f64; 3],
+    /// d(force on the anchor node)/dL.
+    pub length_anchor: [f64; 3],
 }
 
 /// The solved system.
@@ -567,55 +642,9 @@ fn add_element_jacobian(
     state: &ElementState,
     props: &LineProperties,
 ) {
-    let s = state.solution.sensitivity(props);
-    let [ex, ey] = state.direction;
-    let l = state.l;
-    // d(l)/d(r_f) = (ex, ey, 0), d(h)/d(r_f) = (0, 0, 1); d/d(r_a) = -d/d(r_f).
-    let span_gradient = |row: [f64; 2]| [row[0] * ex, row[0] * ey, row[1]];
-    let (dH, dV, dHA, dVA) = (
-        span_gradient(s.spans[0]),
-        span_gradient(s.spans[1]),
-        span_gradient(s.spans[2]),
-        span_gradient(s.spans[3]),
-    );
-    // d(H e)/d(r_f) = e dH^T + H (I - e e^T)/l; at l = 0 the lateral stiffness is isotropic:
-    // H e = (H/l) d_xy with H/l -> dH/dl.
-    let projector = |H: f64, dHdl: f64| -> [[f64; 2]; 2] {
-        if l > 0.0 {
-            let k = H / l;
-            [
-                [k * (1.0 - ex * ex), -k * ex * ey],
-                [-k * ex * ey, k * (1.0 - ey * ey)],
-            ]
-        } else {
-            [[dHdl, 0.0], [0.0, dHdl]]
-        }
-    };
-    let (pf, pa) = (
-        projector(state.solution.H, s.spans[0][0]),
-        projector(state.solution.HA, s.spans[2][0]),
-    );
-    let at_zero = l == 0.0;
-    // Blocks: rows = force components on the node, columns = fairlead coordinates.
-    let mut fairlead_block = [[0.0; 3]; 3];
-    let mut anchor_block = [[0.0; 3]; 3];
-    let e_vec = [ex, ey];
-    for a in 0..2 {
-        for b in 0..3 {
-            let direct_f = if at_zero { 0.0 } else { e_vec[a] * dH[b] };
-            let direct_a = if at_zero { 0.0 } else { e_vec[a] * dHA[b] };
-            let proj_f = if b < 2 { pf[a][b] } else { 0.0 };
-            let proj_a = if b < 2 { pa[a][b] } else { 0.0 };
-            fairlead_block[a][b] = -(direct_f + proj_f);
-            anchor_block[a][b] = direct_a + proj_a;
-        }
-    }
-    for b in 0..3 {
-        fairlead_block[2][b] = -dV[b];
-        anchor_block[2][b] = dVA[b];
-    }
-    let length_fairlead = [-ex * s.length[0], -ey * s.length[0], -s.length[1]];
-    let length_anchor = [ex * s.length[2], ey * s.length[2], s.length[3]];
+    let g = state.force_gradients(props);
+    let (fairlead_block, anchor_block) = (g.fairlead, g.anchor);
+    let (length_fairlead, length_anchor) = (g.length_fairlead, g.length_anchor);
     for (row_node, block, dL) in [
         (e.fairlead, &fairlead_block, &length_fairlead),
         (e.anchor, &anchor_block, &length_anchor),
