@@ -133,6 +133,22 @@ pub struct Solution {
     pub force_scale: f64,
 }
 
+impl Solution {
+    /// The sum of the line forces on each node [N] (what the lines do to the node; for a
+    /// vessel node, the mooring load on the vessel there).
+    pub fn line_forces(&self, system: &System) -> Vec<[f64; 3]> {
+        let mut forces = vec![[0.0; 3]; system.nodes.len()];
+        for (e, state) in system.elements.iter().zip(&self.elements) {
+            let (ff, fa) = (state.fairlead_force(), state.anchor_force());
+            for k in 0..3 {
+                forces[e.fairlead][k] += ff[k];
+                forces[e.anchor][k] += fa[k];
+            }
+        }
+        forces
+    }
+}
+
 /// Why a solve failed.
 #[derive(Debug, Clone, PartialEq)]
 pub enum SolveError {
@@ -193,17 +209,20 @@ struct Evaluation {
     /// Sum of line forces on each node [N].
     line_forces: Vec<[f64; 3]>,
     force_scale: f64,
+    /// The force error that rounding of the node positions alone causes: a few ulps of each
+    /// element's size times its stiffness [N]. No tolerance below it can be met.
+    rounding_floor: f64,
 }
 
 /// Where each unknown and equation sits in the banded Jacobian.
 #[derive(Debug, Clone)]
-struct Layout {
+pub(crate) struct Layout {
     /// Column of each node's coordinate, if iterated.
-    position_column: Vec<[Option<usize>; 3]>,
+    pub(crate) position_column: Vec<[Option<usize>; 3]>,
     /// Column of each element's length, if iterated.
-    length_column: Vec<Option<usize>>,
+    pub(crate) length_column: Vec<Option<usize>>,
     /// Row of each node axis's force balance, if it is an equation.
-    equation_row: Vec<[Option<usize>; 3]>,
+    pub(crate) equation_row: Vec<[Option<usize>; 3]>,
     /// Unknown of each column.
     column_unknown: Vec<Unknown>,
     lower: usize,
@@ -294,14 +313,15 @@ impl Layout {
 #[derive(Debug, Clone)]
 pub struct Equilibrium {
     system: System,
-    layout: Layout,
+    pub(crate) layout: Layout,
     /// Current node positions (vessel and fix nodes as set; iterated coordinates as solved).
     positions: Vec<[f64; 3]>,
     /// Current unstretched lengths.
     lengths: Vec<f64>,
     /// Per element, the last converged (H, V).
     guesses: Vec<Option<(f64, f64)>>,
-    jacobian: BandedMatrix,
+    /// The outer Jacobian at the last evaluated state (factored on demand).
+    pub(crate) jacobian: BandedMatrix,
     element_options: ElementOptions,
 }
 
@@ -368,7 +388,11 @@ impl Equilibrium {
         let mut trial_step = vec![0.0; n];
         let outcome = loop {
             let (residual, worst) = self.residual_norm(&eval);
-            if residual <= settings.tolerance {
+            if residual
+                <= settings
+                    .tolerance
+                    .max(eval.rounding_floor / eval.force_scale)
+            {
                 self.accept(&x, &eval);
                 break self.finish(eval, iterations, residual);
             }
@@ -412,7 +436,8 @@ impl Equilibrium {
                         }
                         let shorter = jacobian.solve(&mut trial_step).is_ok()
                             && norm(&trial_step) <= (1.0 - alpha / 2.0) * step_norm;
-                        if shorter || self.residual_norm(&t).0 <= settings.tolerance {
+                        let floor = t.rounding_floor / t.force_scale;
+                        if shorter || self.residual_norm(&t).0 <= settings.tolerance.max(floor) {
                             accepted = Some((trial, t));
                             break;
                         }
@@ -517,6 +542,7 @@ impl Equilibrium {
         let mut elements = Vec::with_capacity(system.elements.len());
         let mut line_forces = vec![[0.0; 3]; system.nodes.len()];
         let mut force_scale: f64 = 0.0;
+        let mut rounding_floor: f64 = 0.0;
         if let Some(j) = jacobian.as_deref_mut() {
             j.clear();
         }
@@ -555,6 +581,15 @@ impl Equilibrium {
             force_scale = force_scale
                 .max(solution.fairlead_tension())
                 .max(solution.anchor_tension());
+            let k = solution
+                .stiffness
+                .iter()
+                .flatten()
+                .filter(|k| k.is_finite())
+                .fold(0.0f64, |m, k| m.max(k.abs()));
+            let size =
+                l + h.abs() + lengths[i] + ra.iter().chain(&rf).fold(0.0f64, |m, x| m.max(x.abs()));
+            rounding_floor = rounding_floor.max(16.0 * f64::EPSILON * size * k);
             if let Some(j) = jacobian.as_deref_mut() {
                 add_element_jacobian(j, &self.layout, e, i, &state, &props);
             }
@@ -581,6 +616,7 @@ impl Equilibrium {
             residual,
             line_forces,
             force_scale: force_scale.max(f64::MIN_POSITIVE),
+            rounding_floor,
         })
     }
 

@@ -22,4 +22,5 @@ pub mod deck;
 pub mod element;
 pub mod equilibrium;
 pub mod model;
+pub mod stiffness;
 pub mod vessel;

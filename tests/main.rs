@@ -2,4 +2,5 @@
 mod cli;
 mod element_properties;
 mod element_reference;
+mod stiffness;
 mod system_reference;

@@ -9,6 +9,7 @@ use msqs::catenary::{profile_point, LineProperties};
 use msqs::deck::{self, NodeKind};
 use msqs::equilibrium::{ElementState, Equilibrium, Solution};
 use msqs::model::{EnvironmentSettings, System};
+use msqs::stiffness::{body_load, body_stiffness, NodeStiffness};
 use msqs::vessel::Pose;
 use serde_json::{json, Value};
 
@@ -60,6 +61,13 @@ pub struct SolveArgs {
     /// Add N points (s, x, y, z, T) of each element's profile in global coordinates (N >= 2).
     #[arg(long, value_name = "N")]
     profile: Option<usize>,
+    /// Print the linearised stiffness at the solution: `body` (the default) the 6x6 K_body of
+    /// the Vessel nodes moving as one rigid body, `nodes` also the 3n x 3n K_nodes. K = -dF/dq,
+    /// F the mooring load on the vessel, moments about the displaced reference point (the
+    /// --pose translation), rotations as small rotations about the global axes.
+    #[arg(long, num_args = 0..=1, default_missing_value = "body", value_name = "body|nodes",
+          value_parser = ["body", "nodes"])]
+    stiffness: Option<String>,
     /// Outer tolerance: the largest node force residual relative to the force scale [-].
     #[arg(long)]
     tolerance: Option<f64>,
@@ -202,6 +210,32 @@ pub fn run(args: &SolveArgs) -> Result<ExitCode, String> {
             return Ok(ExitCode::from(1));
         }
     };
+    let stiffness = match &args.stiffness {
+        None => None,
+        Some(which) => {
+            let vessels = equilibrium.system().vessel_nodes();
+            if vessels.is_empty() {
+                return Err(format!(
+                    "{}: --stiffness needs Vessel nodes; this deck has none",
+                    args.deck.display()
+                ));
+            }
+            let k = match equilibrium.vessel_stiffness(&solution) {
+                Ok(k) => k,
+                Err(e) => {
+                    eprintln!("msqs: {}: stiffness: {e}", args.deck.display());
+                    return Ok(ExitCode::from(1));
+                }
+            };
+            let reference = pose.map(|p| p.translation).unwrap_or([0.0; 3]);
+            let system = equilibrium.system();
+            Some(Stiffness {
+                body: body_stiffness(&k, &solution, system, reference),
+                load: body_load(&solution, system, &vessels, reference),
+                nodes: (which == "nodes").then_some(k),
+            })
+        }
+    };
     let system = equilibrium.system();
     if let Some(path) = &args.plot {
         let svg = super::plot::svg(system, &solution, &args.deck.display().to_string());
@@ -209,15 +243,81 @@ pub fn run(args: &SolveArgs) -> Result<ExitCode, String> {
         eprintln!("msqs: wrote the profile plot to {}", path.display());
     }
     if args.json {
-        let out = solution_json(system, &solution, args.profile);
+        let mut out = solution_json(system, &solution, args.profile);
+        if let Some(k) = &stiffness {
+            let mut block = json!({ "body": k.body });
+            if let Some(nodes) = &k.nodes {
+                block["nodes"] = json!(nodes.matrix);
+                block["node_ids"] = json!(nodes
+                    .nodes
+                    .iter()
+                    .map(|&i| system.nodes[i].id)
+                    .collect::<Vec<_>>());
+            }
+            out["stiffness"] = block;
+            out["body_load"] = json!(k.load);
+        }
         println!(
             "{}",
             serde_json::to_string_pretty(&out).expect("JSON of numbers")
         );
     } else {
         print_tables(system, &solution, args.profile);
+        if let Some(k) = &stiffness {
+            print_stiffness(system, k);
+        }
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// The stiffness at a solution, for printing.
+struct Stiffness {
+    body: [[f64; 6]; 6],
+    load: [f64; 6],
+    nodes: Option<NodeStiffness>,
+}
+
+fn print_stiffness(system: &System, k: &Stiffness) {
+    println!();
+    let names = ["x", "y", "z", "roll", "pitch", "yaw"];
+    println!(
+        "body load on the vessel (moments about the reference point): Fx {:.1} N, Fy {:.1} N, \
+         Fz {:.1} N, Mx {:.1} N m, My {:.1} N m, Mz {:.1} N m",
+        k.load[0], k.load[1], k.load[2], k.load[3], k.load[4], k.load[5]
+    );
+    println!("K_body = -d(load)/d(x, y, z, roll, pitch, yaw) [N/m, N/rad, N m/m, N m/rad]:");
+    print!("  {:>6}", "");
+    for n in names {
+        print!(" {n:>13}");
+    }
+    println!();
+    for (i, row) in k.body.iter().enumerate() {
+        print!("  {:>6}", names[i]);
+        for v in row {
+            print!(" {v:>13.5e}");
+        }
+        println!();
+    }
+    if let Some(nodes) = &k.nodes {
+        println!("K_nodes = -dF/dx of the Vessel nodes [N/m] (rows and columns: node axis):");
+        let labels: Vec<String> = nodes
+            .nodes
+            .iter()
+            .flat_map(|&i| ["x", "y", "z"].map(|a| format!("{}{a}", system.nodes[i].id)))
+            .collect();
+        print!("  {:>6}", "");
+        for l in &labels {
+            print!(" {l:>12}");
+        }
+        println!();
+        for (i, row) in nodes.matrix.iter().enumerate() {
+            print!("  {:>6}", labels[i]);
+            for v in row {
+                print!(" {v:>12.4e}");
+            }
+            println!();
+        }
+    }
 }
 
 /// `n` points of an element's profile in global coordinates (Eq. 15).

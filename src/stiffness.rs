@@ -1,0 +1,230 @@
+//! The linearised stiffness at a solution, by implicit differentiation of the converged
+//! equations: no re-solves, and the outer Jacobian's factorisation serves every right-hand side.
+//!
+//! With F the mooring load on the vessel nodes (the line forces there), x their positions and u
+//! the outer unknowns (Connect coordinates and iterated lengths) that satisfy R(u, x) = 0:
+//! dF/dx = dF/dx|_u - dF/du R_u^-1 R_x, and K_nodes = -dF/dx (Schur complement).
+//!
+//! The 6-DOF body stiffness moves the vessel nodes as one rigid body: x_k = t + Q p_k, with a
+//! small rotation phi about the global axes at the current pose (Q = exp([phi]x) Q0), and takes
+//! the body load as (F, M) = (sum F_k, sum r_k x F_k) about the current reference point t,
+//! r_k = x_k - t (MoorPy's convention: moments about the displaced reference point). Then
+//! K_body = -d(F, M)/d(t, phi), including the geometric terms of the rotating arms r_k; it is
+//! not symmetric away from equilibrium because the moment carries the load's own rotation.
+#![allow(non_snake_case)]
+
+use crate::equilibrium::{Equilibrium, Solution, SolveError};
+
+/// K_nodes = -dF/dx for the Vessel nodes [N/m].
+#[derive(Debug, Clone, PartialEq)]
+pub struct NodeStiffness {
+    /// The Vessel node indices, in deck order; coordinate 3k + a is node k's axis a.
+    pub nodes: Vec<usize>,
+    /// 3n x 3n, row-major: matrix[i][j] = -dF_i/dx_j.
+    pub matrix: Vec<Vec<f64>>,
+}
+
+fn cross_matrix(r: [f64; 3]) -> [[f64; 3]; 3] {
+    [[0.0, -r[2], r[1]], [r[2], 0.0, -r[0]], [-r[1], r[0], 0.0]]
+}
+
+fn mat_mul(a: &[[f64; 3]; 3], b: &[[f64; 3]; 3]) -> [[f64; 3]; 3] {
+    let mut c = [[0.0; 3]; 3];
+    for i in 0..3 {
+        for j in 0..3 {
+            c[i][j] = (0..3).map(|k| a[i][k] * b[k][j]).sum();
+        }
+    }
+    c
+}
+
+impl Equilibrium {
+    /// K_nodes at `solution`, which must be the last solution this equilibrium returned.
+    pub fn vessel_stiffness(&mut self, solution: &Solution) -> Result<NodeStiffness, SolveError> {
+        if solution.positions.as_slice() != self.positions() {
+            return Err(SolveError::BadInput {
+                message: "the stiffness needs the solution of the last solve".to_string(),
+            });
+        }
+        let m = self.system().unknowns.len();
+        if m > 0 && !self.jacobian.is_factored() {
+            self.jacobian.factor().map_err(|_| SolveError::Singular {
+                unknown: "an outer unknown (at the solution)".to_string(),
+            })?;
+        }
+        let system = self.system();
+        let vessels = system.vessel_nodes();
+        let n = 3 * vessels.len();
+        let mut slot = vec![None; system.nodes.len()];
+        for (k, &v) in vessels.iter().enumerate() {
+            slot[v] = Some(k);
+        }
+        let mut F_x = vec![vec![0.0; n]; n];
+        let mut F_u = vec![vec![0.0; m]; n];
+        let mut R_x = vec![vec![0.0; n]; m];
+        let layout = &self.layout;
+        for (i, e) in system.elements.iter().enumerate() {
+            let state = &solution.elements[i];
+            let props = crate::catenary::LineProperties {
+                L: state.L,
+                ..e.properties
+            };
+            let g = state.force_gradients(&props);
+            for (row_node, block, dL) in [
+                (e.fairlead, &g.fairlead, &g.length_fairlead),
+                (e.anchor, &g.anchor, &g.length_anchor),
+            ] {
+                for a in 0..3 {
+                    let vessel_row = slot[row_node].map(|k| 3 * k + a);
+                    let equation_row = layout.equation_row[row_node][a];
+                    for (col_node, sign) in [(e.fairlead, 1.0), (e.anchor, -1.0)] {
+                        for (b, &entry) in block[a].iter().enumerate() {
+                            let value = sign * entry;
+                            if let Some(j) = slot[col_node].map(|k| 3 * k + b) {
+                                if let Some(r) = vessel_row {
+                                    F_x[r][j] += value;
+                                }
+                                if let Some(q) = equation_row {
+                                    R_x[q][j] += value;
+                                }
+                            }
+                            if let (Some(r), Some(c)) =
+                                (vessel_row, layout.position_column[col_node][b])
+                            {
+                                F_u[r][c] += value;
+                            }
+                        }
+                    }
+                    if let (Some(r), Some(c)) = (vessel_row, layout.length_column[i]) {
+                        F_u[r][c] += dL[a];
+                    }
+                }
+            }
+        }
+        if m > 0 {
+            // Z = R_u^-1 R_x, one solve per vessel coordinate; then F_x -= F_u Z.
+            let mut z = vec![0.0; m];
+            for j in 0..n {
+                for (q, zq) in z.iter_mut().enumerate() {
+                    *zq = R_x[q][j];
+                }
+                self.jacobian
+                    .solve(&mut z)
+                    .map_err(|e| SolveError::BadInput {
+                        message: format!("stiffness condensation: {e}"),
+                    })?;
+                for r in 0..n {
+                    let correction: f64 = F_u[r].iter().zip(&z).map(|(a, b)| a * b).sum();
+                    F_x[r][j] -= correction;
+                }
+            }
+        }
+        Ok(NodeStiffness {
+            nodes: vessels,
+            matrix: F_x
+                .into_iter()
+                .map(|row| row.into_iter().map(|v| -v).collect())
+                .collect(),
+        })
+    }
+}
+
+/// The 6-DOF mooring load on the vessel, (Fx, Fy, Fz, Mx, My, Mz) [N, N m], with moments about
+/// `reference` (the current position of the body reference point) [m].
+pub fn body_load(
+    solution: &Solution,
+    system: &crate::model::System,
+    nodes: &[usize],
+    reference: [f64; 3],
+) -> [f64; 6] {
+    let forces = solution.line_forces(system);
+    let mut load = [0.0; 6];
+    for &k in nodes {
+        let f = forces[k];
+        let p = solution.positions[k];
+        let r = [
+            p[0] - reference[0],
+            p[1] - reference[1],
+            p[2] - reference[2],
+        ];
+        load[0] += f[0];
+        load[1] += f[1];
+        load[2] += f[2];
+        load[3] += r[1] * f[2] - r[2] * f[1];
+        load[4] += r[2] * f[0] - r[0] * f[2];
+        load[5] += r[0] * f[1] - r[1] * f[0];
+    }
+    load
+}
+
+/// K_body = -d(F, M)/d(t, phi) [N/m, N/rad, N m/m, N m/rad] (see the module docs for the
+/// conventions), from K_nodes and the loads at `solution`, moments about `reference` [m].
+pub fn body_stiffness(
+    k_nodes: &NodeStiffness,
+    solution: &Solution,
+    system: &crate::model::System,
+    reference: [f64; 3],
+) -> [[f64; 6]; 6] {
+    let forces = solution.line_forces(system);
+    let n = k_nodes.nodes.len();
+    let arm = |k: usize| {
+        let p = solution.positions[k_nodes.nodes[k]];
+        [
+            p[0] - reference[0],
+            p[1] - reference[1],
+            p[2] - reference[2],
+        ]
+    };
+    // G_kj = dF_k/dx_j = -K_kj, as 3x3 blocks.
+    let block = |k: usize, j: usize| -> [[f64; 3]; 3] {
+        let mut b = [[0.0; 3]; 3];
+        for (a, row) in b.iter_mut().enumerate() {
+            for (c, v) in row.iter_mut().enumerate() {
+                *v = -k_nodes.matrix[3 * k + a][3 * j + c];
+            }
+        }
+        b
+    };
+    let mut dF_dt = [[0.0; 3]; 3];
+    let mut dF_dphi = [[0.0; 3]; 3];
+    let mut dM_dt = [[0.0; 3]; 3];
+    let mut dM_dphi = [[0.0; 3]; 3];
+    let add = |acc: &mut [[f64; 3]; 3], m: &[[f64; 3]; 3]| {
+        for i in 0..3 {
+            for j in 0..3 {
+                acc[i][j] += m[i][j];
+            }
+        }
+    };
+    for k in 0..n {
+        let rk = cross_matrix(arm(k));
+        // Sum over j of G_kj (translation) and of G_kj (-[r_j]x) (rotation).
+        let mut g_t = [[0.0; 3]; 3];
+        let mut g_phi = [[0.0; 3]; 3];
+        for j in 0..n {
+            let g = block(k, j);
+            add(&mut g_t, &g);
+            let minus_rj = cross_matrix(arm(j).map(|x| -x));
+            add(&mut g_phi, &mat_mul(&g, &minus_rj));
+        }
+        add(&mut dF_dt, &g_t);
+        add(&mut dF_dphi, &g_phi);
+        add(&mut dM_dt, &mat_mul(&rk, &g_t));
+        add(&mut dM_dphi, &mat_mul(&rk, &g_phi));
+        // The arm rotates: d(r_k x F_k) = [F_k]x [r_k]x dphi.
+        add(
+            &mut dM_dphi,
+            &mat_mul(&cross_matrix(forces[k_nodes.nodes[k]]), &rk),
+        );
+    }
+    let mut K = [[0.0; 6]; 6];
+    for i in 0..3 {
+        for j in 0..3 {
+            K[i][j] = -dF_dt[i][j];
+            K[i][j + 3] = -dF_dphi[i][j];
+            K[i + 3][j] = -dM_dt[i][j];
+            K[i + 3][j + 3] = -dM_dphi[i][j];
+        }
+    }
+    K
+}
