@@ -11,6 +11,13 @@
 //! r_k = x_k - t (MoorPy's convention: moments about the displaced reference point). Then
 //! K_body = -d(F, M)/d(t, phi), including the geometric terms of the rotating arms r_k; it is
 //! not symmetric away from equilibrium because the moment carries the load's own rotation.
+//!
+//! Degenerate elements: a vertical element (l = 0) contributes its lateral stiffness
+//! dH/dl = T/length-like limit equally in x and y; a line at the slack limit (H = 0, longer
+//! than it can hang) contributes no lateral stiffness and dV/dh = W/(1 + W L_h/EA) vertically:
+//! that is the slack side of the kink where it starts to lift off. Across touchdown and across
+//! gamma = 0 the element equations agree to first order, so the stiffness is continuous there
+//! and both sides are the same.
 #![allow(non_snake_case)]
 
 use crate::equilibrium::{Equilibrium, Solution, SolveError};

@@ -329,3 +329,27 @@ fn oc3_body_stiffness_matches_moorpy_at_20_m_surge() {
         );
     }
 }
+
+#[test]
+fn slack_lines_stiffness_is_the_slack_side() {
+    // OC3 with 1200 m lines: longer than they can hang (L - L_h > l), so H = 0 and the
+    // lateral stiffness is zero (the slack side of the kink at the slack limit); vertically
+    // each line adds dV/dh = W / (1 + W L_h / EA).
+    let text = deck_text("OC3Hywind_MAP.dat").replace("902.2", "1200.0");
+    let s = system(&text, openfast_env(320.0));
+    let (k, _, mut eq) = analytic(&s, &surge(0.0));
+    let sol = eq.solve().unwrap();
+    assert!(sol
+        .elements
+        .iter()
+        .all(|e| e.solution.regime == msqs::catenary::Regime::SlackLimit));
+    let W = s.elements[0].properties.W;
+    let EA = s.elements[0].properties.EA;
+    let Lh = msqs::catenary::hanging_length(250.0, W, EA);
+    for v in 0..3 {
+        assert_eq!(k.matrix[3 * v][3 * v], 0.0);
+        let kz = k.matrix[3 * v + 2][3 * v + 2];
+        assert!((kz - W / (1.0 + W * Lh / EA)).abs() <= 1e-9 * kz, "{kz}");
+    }
+    check("OC3 with slack lines", &s, surge(0.0));
+}

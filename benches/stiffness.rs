@@ -1,0 +1,113 @@
+//! The cost of the linearised stiffness next to a warm solve, for OC3 and Fig. 8.
+//!
+//! warm solve: re-solve after moving the vessel 1 mm (alternating +/-); K_nodes:
+//! `Equilibrium::vessel_stiffness` at that solution; K_body: K_nodes plus `body_stiffness`.
+//! Each figure is the median (and min) over 31 batches of ~2 ms. Run with
+//! `cargo bench --bench stiffness`.
+#![allow(non_snake_case)]
+
+use msqs::deck;
+use msqs::equilibrium::Equilibrium;
+use msqs::model::{EnvironmentSettings, System};
+use msqs::stiffness::body_stiffness;
+use std::hint::black_box;
+use std::time::{Duration, Instant};
+
+const BATCH: Duration = Duration::from_millis(2);
+const BATCHES: usize = 31;
+
+/// Median and min time per call [ns] of `f`, over batches of about `BATCH`.
+fn time(mut f: impl FnMut()) -> (f64, f64) {
+    let mut reps = 1;
+    loop {
+        let t = Instant::now();
+        for _ in 0..reps {
+            f();
+        }
+        if t.elapsed() >= BATCH / 4 {
+            break;
+        }
+        reps *= 2;
+    }
+    reps *= 4;
+    let mut per_call: Vec<f64> = (0..BATCHES)
+        .map(|_| {
+            let t = Instant::now();
+            for _ in 0..reps {
+                f();
+            }
+            t.elapsed().as_nanos() as f64 / reps as f64
+        })
+        .collect();
+    per_call.sort_by(f64::total_cmp);
+    (per_call[BATCHES / 2], per_call[0])
+}
+
+fn load(name: &str, env: EnvironmentSettings) -> System {
+    let path = format!("{}/tests/data/decks/{name}", env!("CARGO_MANIFEST_DIR"));
+    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path}: {e}"));
+    let parsed = deck::parse(&text).expect("deck");
+    System::from_deck(&parsed.deck, &env, &mut Vec::new()).expect("system")
+}
+
+fn main() {
+    let cpu = std::fs::read_to_string("/proc/cpuinfo")
+        .ok()
+        .and_then(|s| {
+            s.lines()
+                .find(|l| l.starts_with("model name"))
+                .map(|l| l.split(':').nth(1).unwrap_or("").trim().to_string())
+        })
+        .unwrap_or_else(|| "unknown CPU".to_string());
+    println!("command: `cargo bench --bench stiffness`");
+    println!(
+        "machine: {cpu}, {} cores",
+        std::thread::available_parallelism().map_or(0, |n| n.get())
+    );
+    println!("method: median (min) over {BATCHES} batches of ~2 ms; ns per call");
+    println!();
+    println!("| scene | vessel nodes | unknowns | warm solve [ns] | K_nodes [ns] | K_body (incl. K_nodes) [ns] |");
+    println!("|---|---:|---:|---:|---:|---:|");
+    let openfast = EnvironmentSettings {
+        depth: Some(320.0),
+        rho: Some(1025.0),
+        g: Some(9.80665),
+    };
+    for (name, system) in [
+        ("OC3", load("OC3Hywind_MAP.dat", openfast)),
+        ("Fig. 8", load("fig8.map", EnvironmentSettings::default())),
+    ] {
+        let vessels = system.vessel_nodes();
+        let base: Vec<[f64; 3]> = system.nodes.iter().map(|n| n.position).collect();
+        let unknowns = system.unknowns.len();
+        let mut eq = Equilibrium::new(system.clone());
+        let mut solution = eq.solve().expect("cold solve");
+        let mut sign = 1.0;
+        let warm = time(|| {
+            sign = -sign;
+            for &v in &vessels {
+                let p = base[v];
+                eq.set_position(v, [p[0] + sign * 1e-3, p[1], p[2]])
+                    .unwrap();
+            }
+            solution = black_box(eq.solve().expect("warm solve"));
+        });
+        let nodes = time(|| {
+            black_box(eq.vessel_stiffness(&solution).expect("K_nodes"));
+        });
+        let body = time(|| {
+            let k = eq.vessel_stiffness(&solution).expect("K_nodes");
+            black_box(body_stiffness(&k, &solution, &system, [0.0; 3]));
+        });
+        println!(
+            "| {name} | {} | {unknowns} | {:.0} ({:.0}) | {:.0} ({:.0}) | {:.0} ({:.0}) |",
+            vessels.len(),
+            warm.0,
+            warm.1,
+            nodes.0,
+            nodes.1,
+            body.0,
+            body.1
+        );
+    }
+}
