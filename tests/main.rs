@@ -3,4 +3,5 @@ mod cli;
 mod element_properties;
 mod element_reference;
 mod stiffness;
+mod system_properties;
 mod system_reference;
