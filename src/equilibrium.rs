@@ -308,6 +308,30 @@ impl Layout {
     }
 }
 
+/// An element's last accepted state, from which the next solve of it starts: its forces moved
+/// to first order by its stiffness, (H, V) + K (dl, dh).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct WarmStart {
+    l: f64,
+    h: f64,
+    H: f64,
+    V: f64,
+    K: [[f64; 2]; 2],
+}
+
+impl WarmStart {
+    fn guess(&self, l: f64, h: f64) -> (f64, f64) {
+        let (dl, dh) = (l - self.l, h - self.h);
+        let H = self.H + self.K[0][0] * dl + self.K[0][1] * dh;
+        let V = self.V + self.K[1][0] * dl + self.K[1][1] * dh;
+        if H > 0.0 && H.is_finite() && V.is_finite() {
+            (H, V)
+        } else {
+            (self.H, self.V)
+        }
+    }
+}
+
 /// The warm state of a system's equilibrium: call [`Equilibrium::solve`] after changing
 /// vessel positions; each solve starts from the last converged state.
 #[derive(Debug, Clone)]
@@ -319,7 +343,10 @@ pub struct Equilibrium {
     /// Current unstretched lengths.
     lengths: Vec<f64>,
     /// Per element, the last converged (H, V).
-    guesses: Vec<Option<(f64, f64)>>,
+    guesses: Vec<Option<WarmStart>>,
+    /// The converged state of the last solve: its positions and element states, with which
+    /// `self.jacobian` was assembled (for the predictor and the stiffness).
+    converged: Option<(Vec<[f64; 3]>, Vec<ElementState>)>,
     /// The outer Jacobian at the last evaluated state (factored on demand).
     pub(crate) jacobian: BandedMatrix,
     element_options: ElementOptions,
@@ -335,6 +362,7 @@ impl Equilibrium {
             positions: system.nodes.iter().map(|n| n.position).collect(),
             lengths: system.elements.iter().map(|e| e.properties.L).collect(),
             guesses: vec![None; system.elements.len()],
+            converged: None,
             layout,
             jacobian,
             system,
@@ -380,9 +408,19 @@ impl Equilibrium {
         let settings = self.system.settings;
         let n = self.system.unknowns.len();
         let mut x = self.unknown_values();
+        let predicted = self.predict(&x);
         let mut jacobian = std::mem::replace(&mut self.jacobian, BandedMatrix::new(0, 0, 0));
         let mut spare = jacobian.clone();
-        let mut eval = self.evaluate(&x, Some(&mut jacobian))?;
+        let mut eval = match predicted {
+            Some(p) => match self.evaluate(&p, Some(&mut jacobian)) {
+                Ok(e) => {
+                    x = p;
+                    e
+                }
+                Err(_) => self.evaluate(&x, Some(&mut jacobian))?,
+            },
+            None => self.evaluate(&x, Some(&mut jacobian))?,
+        };
         let mut iterations = 0;
         let mut step = vec![0.0; n];
         let mut trial_step = vec![0.0; n];
@@ -394,6 +432,9 @@ impl Equilibrium {
                     .max(eval.rounding_floor / eval.force_scale)
             {
                 self.accept(&x, &eval);
+                if n > 0 {
+                    self.converged = Some((self.positions.clone(), eval.elements.clone()));
+                }
                 break self.finish(eval, iterations, residual);
             }
             if iterations >= settings.max_iterations {
@@ -466,6 +507,54 @@ impl Equilibrium {
         outcome
     }
 
+    /// The first-order predictor: after fixed nodes (vessel nodes) moved by dx since the last
+    /// converged solve, the unknowns move by du = -R_u^-1 R_x dx (the implicit function
+    /// theorem on the converged equations), using the Jacobian assembled there. `None` if
+    /// nothing moved or there is no converged state to predict from.
+    fn predict(&mut self, x: &[f64]) -> Option<Vec<f64>> {
+        let (previous, states) = self.converged.as_ref()?;
+        let moved: Vec<[f64; 3]> = self
+            .positions
+            .iter()
+            .zip(previous)
+            .map(|(p, q)| [p[0] - q[0], p[1] - q[1], p[2] - q[2]])
+            .collect();
+        if moved.iter().all(|d| d == &[0.0; 3]) {
+            return None;
+        }
+        let mut rhs = vec![0.0; x.len()];
+        for (i, e) in self.system.elements.iter().enumerate() {
+            let (df, da) = (moved[e.fairlead], moved[e.anchor]);
+            if df == [0.0; 3] && da == [0.0; 3] {
+                continue;
+            }
+            let state = &states[i];
+            let props = LineProperties {
+                L: state.L,
+                ..e.properties
+            };
+            let g = state.force_gradients(&props);
+            for (row_node, block) in [(e.fairlead, &g.fairlead), (e.anchor, &g.anchor)] {
+                for (a, row) in block.iter().enumerate() {
+                    if let Some(r) = self.layout.equation_row[row_node][a] {
+                        rhs[r] -= (0..3).map(|b| row[b] * (df[b] - da[b])).sum::<f64>();
+                    }
+                }
+            }
+        }
+        if !self.jacobian.is_factored() {
+            self.jacobian.factor().ok()?;
+        }
+        self.jacobian.solve(&mut rhs).ok()?;
+        let mut alpha: f64 = 1.0;
+        for (c, u) in self.layout.column_unknown.iter().enumerate() {
+            if matches!(u, Unknown::Length { .. }) && rhs[c] < -0.9 * x[c] {
+                alpha = alpha.min(-0.9 * x[c] / rhs[c]);
+            }
+        }
+        Some(x.iter().zip(&rhs).map(|(a, d)| a + alpha * d).collect())
+    }
+
     fn singular(&self, error: BandedError) -> SolveError {
         let unknown = match error {
             BandedError::Singular { column, .. } => self
@@ -510,7 +599,13 @@ impl Equilibrium {
         self.lengths = lengths;
         for (g, e) in self.guesses.iter_mut().zip(&eval.elements) {
             if e.solution.H > 0.0 {
-                *g = Some((e.solution.H, e.solution.V));
+                *g = Some(WarmStart {
+                    l: e.l,
+                    h: e.h,
+                    H: e.solution.H,
+                    V: e.solution.V,
+                    K: e.solution.stiffness,
+                });
             }
         }
     }
@@ -560,10 +655,13 @@ impl Equilibrium {
                 L: lengths[i],
                 ..e.properties
             };
-            let solution = element::solve(l, h, &props, self.guesses[i], &self.element_options)
-                .map_err(|error| SolveError::Element {
-                    element: e.id,
-                    error,
+            let guess = self.guesses[i].map(|g| g.guess(l, h));
+            let solution =
+                element::solve(l, h, &props, guess, &self.element_options).map_err(|error| {
+                    SolveError::Element {
+                        element: e.id,
+                        error,
+                    }
                 })?;
             let state = ElementState {
                 l,
