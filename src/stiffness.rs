@@ -67,7 +67,12 @@ impl Equilibrium {
             slot[v] = Some(k);
         }
         let mut F_x = vec![vec![0.0; n]; n];
-        let mut F_u = vec![vec![0.0; m]; n];
+        // Only a system with outer unknowns has anything to condense.
+        let mut F_u = if m > 0 {
+            vec![vec![0.0; m]; n]
+        } else {
+            Vec::new()
+        };
         let mut R_x = vec![vec![0.0; n]; m];
         let layout = &self.layout;
         for (i, e) in system.elements.iter().enumerate() {
@@ -98,7 +103,7 @@ impl Equilibrium {
                             if let (Some(r), Some(c)) =
                                 (vessel_row, layout.position_column[col_node][b])
                             {
-                                F_u[r][c] += value;
+                                F_u[r][c] += value; // m > 0 here: there is a column c
                             }
                         }
                     }
@@ -126,12 +131,14 @@ impl Equilibrium {
                 }
             }
         }
+        for row in F_x.iter_mut() {
+            for v in row.iter_mut() {
+                *v = -*v;
+            }
+        }
         Ok(NodeStiffness {
             nodes: vessels,
-            matrix: F_x
-                .into_iter()
-                .map(|row| row.into_iter().map(|v| -v).collect())
-                .collect(),
+            matrix: F_x,
         })
     }
 }
@@ -203,16 +210,21 @@ pub fn body_stiffness(
             }
         }
     };
+    let arms: Vec<[[f64; 3]; 3]> = (0..n).map(|k| cross_matrix(arm(k))).collect();
     for k in 0..n {
-        let rk = cross_matrix(arm(k));
+        let rk = arms[k];
         // Sum over j of G_kj (translation) and of G_kj (-[r_j]x) (rotation).
         let mut g_t = [[0.0; 3]; 3];
         let mut g_phi = [[0.0; 3]; 3];
-        for j in 0..n {
+        for (j, rj) in arms.iter().enumerate() {
             let g = block(k, j);
             add(&mut g_t, &g);
-            let minus_rj = cross_matrix(arm(j).map(|x| -x));
-            add(&mut g_phi, &mat_mul(&g, &minus_rj));
+            let gr = mat_mul(&g, rj);
+            for i in 0..3 {
+                for c in 0..3 {
+                    g_phi[i][c] -= gr[i][c];
+                }
+            }
         }
         add(&mut dF_dt, &g_t);
         add(&mut dF_dphi, &g_phi);
