@@ -311,12 +311,25 @@ impl Layout {
 /// An element's last accepted state, from which the next solve of it starts: its forces moved
 /// to first order by its stiffness, (H, V) + K (dl, dh).
 #[derive(Debug, Clone, Copy, PartialEq)]
-struct WarmStart {
-    l: f64,
-    h: f64,
-    H: f64,
-    V: f64,
-    K: [[f64; 2]; 2],
+pub struct WarmStart {
+    pub l: f64,
+    pub h: f64,
+    pub H: f64,
+    pub V: f64,
+    pub K: [[f64; 2]; 2],
+}
+
+/// Everything a solve starts from (see [`Equilibrium::warm_state`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct WarmState {
+    /// Node positions [m].
+    pub positions: Vec<[f64; 3]>,
+    /// Unstretched lengths [m].
+    pub lengths: Vec<f64>,
+    /// Per element, its last accepted state.
+    pub guesses: Vec<Option<WarmStart>>,
+    /// The last converged positions and element states (for the predictor).
+    pub converged: Option<(Vec<[f64; 3]>, Vec<ElementState>)>,
 }
 
 impl WarmStart {
@@ -404,22 +417,81 @@ impl Equilibrium {
     }
 
     /// Solves the force balance from the current state.
+    ///
+    /// On failure nothing is lost: the unknowns, the element warm starts and the Jacobian go
+    /// back to the last converged state, so the next solve starts from there.
     pub fn solve(&mut self) -> Result<Solution, SolveError> {
+        // A failed solve changes neither `converged` (set only on success) nor the system, so
+        // these three are all there is to put back.
+        let saved = (
+            self.positions.clone(),
+            self.lengths.clone(),
+            self.guesses.clone(),
+        );
+        let mut jacobian = std::mem::replace(&mut self.jacobian, BandedMatrix::new(0, 0, 0));
+        let mut spare = jacobian.clone();
+        let outcome = self.newton(&mut jacobian, &mut spare);
+        self.jacobian = jacobian;
+        if outcome.is_err() {
+            let converged = self.converged.take();
+            self.restore(WarmState {
+                positions: saved.0,
+                lengths: saved.1,
+                guesses: saved.2,
+                converged,
+            });
+        }
+        outcome
+    }
+
+    /// The warm state: where the next solve starts from. Restoring it (into an equilibrium of
+    /// the same system) makes the next solve repeat bit for bit what it would have done.
+    pub fn warm_state(&self) -> WarmState {
+        WarmState {
+            positions: self.positions.clone(),
+            lengths: self.lengths.clone(),
+            guesses: self.guesses.clone(),
+            converged: self.converged.clone(),
+        }
+    }
+
+    /// Restores a warm state from [`Equilibrium::warm_state`]; the Jacobian of its converged
+    /// state is re-assembled (deterministically) for the predictor and the stiffness.
+    pub fn restore(&mut self, state: WarmState) {
+        self.positions = state.positions;
+        self.lengths = state.lengths;
+        self.guesses = state.guesses;
+        self.converged = state.converged;
+        self.jacobian.clear();
+        if let Some((_, elements)) = &self.converged {
+            for (i, (e, st)) in self.system.elements.iter().zip(elements).enumerate() {
+                let props = LineProperties {
+                    L: st.L,
+                    ..e.properties
+                };
+                add_element_jacobian(&mut self.jacobian, &self.layout, e, i, st, &props);
+            }
+        }
+    }
+
+    fn newton(
+        &mut self,
+        jacobian: &mut BandedMatrix,
+        spare: &mut BandedMatrix,
+    ) -> Result<Solution, SolveError> {
         let settings = self.system.settings;
         let n = self.system.unknowns.len();
         let mut x = self.unknown_values();
         let predicted = self.predict(&x);
-        let mut jacobian = std::mem::replace(&mut self.jacobian, BandedMatrix::new(0, 0, 0));
-        let mut spare = jacobian.clone();
         let mut eval = match predicted {
-            Some(p) => match self.evaluate(&p, Some(&mut jacobian)) {
+            Some(p) => match self.evaluate(&p, Some(jacobian)) {
                 Ok(e) => {
                     x = p;
                     e
                 }
-                Err(_) => self.evaluate(&x, Some(&mut jacobian))?,
+                Err(_) => self.evaluate(&x, Some(jacobian))?,
             },
-            None => self.evaluate(&x, Some(&mut jacobian))?,
+            None => self.evaluate(&x, Some(jacobian))?,
         };
         let mut iterations = 0;
         let mut step = vec![0.0; n];
@@ -468,7 +540,7 @@ impl Equilibrium {
             let mut last_error = None;
             for _ in 0..30 {
                 let trial: Vec<f64> = x.iter().zip(&step).map(|(a, d)| a + alpha * d).collect();
-                match self.evaluate(&trial, Some(&mut spare)) {
+                match self.evaluate(&trial, Some(spare)) {
                     Ok(t) => {
                         // Natural monotonicity test (Deuflhard): the trial residual, mapped
                         // through this iterate's Jacobian, must give a shorter Newton step.
@@ -500,10 +572,9 @@ impl Equilibrium {
             };
             x = trial;
             eval = trial_eval;
-            std::mem::swap(&mut jacobian, &mut spare);
+            std::mem::swap(jacobian, spare);
             self.accept(&x, &eval);
         };
-        self.jacobian = jacobian;
         outcome
     }
 
