@@ -60,6 +60,19 @@ pub enum Regime {
 }
 
 impl Regime {
+    /// Every regime, in a fixed order (its index is its code in saved FMU states).
+    pub const ALL: [Regime; 9] = [
+        Regime::FullySuspended,
+        Regime::SeabedContact,
+        Regime::SeabedFrictionAnchorTensioned,
+        Regime::SeabedFrictionAnchorSlack,
+        Regime::VerticalTaut,
+        Regime::VerticalFolded,
+        Regime::VerticalOnSeabed,
+        Regime::SlackLimit,
+        Regime::WeightlessSlack,
+    ];
+
     /// A short description in words.
     pub fn describe(self) -> &'static str {
         match self {

@@ -1,0 +1,844 @@
+//! One FMU instance, in safe Rust: the state machine, the values of the variables, and the
+//! solves behind them. `export.rs` turns C calls into calls of these methods; nothing here
+//! knows about pointers.
+//!
+//! Behaviour: outputs always reflect the latest inputs (direct feedthrough: reading an output
+//! after fmi2SetReal re-solves if needed); nothing is recomputed that is not needed (no re-solve
+//! when inputs did not change; the stiffness only when a `K` output or a directional derivative
+//! is read). A failed solve is fmi2Discard, logged with the reason, and the last good solution
+//! stays (the next step starts from it). Bad arguments and calls in the wrong state are
+//! fmi2Error, logged, and change nothing: the instance stays in its state and keeps working.
+#![allow(non_snake_case)]
+
+use std::path::{Path, PathBuf};
+
+use super::variables::{self, Binding, BuildOptions, Causality, InputMode, LineQuantity, Variable};
+use crate::deck::{self, Deck};
+use crate::equilibrium::{Equilibrium, Solution, WarmState};
+use crate::model::{EnvironmentSettings, System};
+use crate::stiffness::{body_load, body_stiffness, NodeStiffness};
+use crate::vessel::Pose;
+
+/// Where the instance is in the FMI 2.0 co-simulation state machine.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Phase {
+    Instantiated,
+    InitializationMode,
+    /// Initialized: stepping (also after a discarded step, which kept the last good state).
+    StepComplete,
+    Terminated,
+}
+
+impl Phase {
+    fn name(self) -> &'static str {
+        match self {
+            Phase::Instantiated => "instantiated",
+            Phase::InitializationMode => "initialization mode",
+            Phase::StepComplete => "step complete",
+            Phase::Terminated => "terminated",
+        }
+    }
+
+    fn code(self) -> u8 {
+        self as u8
+    }
+
+    fn from_code(code: u8) -> Option<Phase> {
+        [
+            Phase::Instantiated,
+            Phase::InitializationMode,
+            Phase::StepComplete,
+            Phase::Terminated,
+        ]
+        .get(code as usize)
+        .copied()
+    }
+}
+
+/// The status of a call, before it becomes an fmi2Status (in `export.rs`, one place).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+pub enum Status {
+    Ok,
+    Warning,
+    Discard,
+    Error,
+}
+
+/// A call that did not succeed: fmi2Discard or fmi2Error, and why.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Failure {
+    pub status: Status,
+    pub message: String,
+}
+
+impl Failure {
+    fn error(message: impl Into<String>) -> Failure {
+        Failure {
+            status: Status::Error,
+            message: message.into(),
+        }
+    }
+}
+
+/// The master's logger: (status, category, message).
+pub type Logger = Box<dyn FnMut(Status, &str, &str) + Send>;
+
+/// The linearisation at the current solution, computed on demand.
+struct Linearization {
+    nodes: NodeStiffness,
+    /// K_body and the arms' reference point (pose inputs only).
+    body: Option<[[f64; 6]; 6]>,
+}
+
+/// A saved FMU state (fmi2GetFMUstate): everything that determines what happens next.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Snapshot {
+    pub phase: Phase,
+    pub time: f64,
+    /// Value of every parameter and input, by value reference - 1 (outputs: unused).
+    pub values: Vec<f64>,
+    pub warm: WarmState,
+    pub solution: Option<Solution>,
+    /// The solution reflects the current values.
+    pub solved: bool,
+}
+
+pub struct Instance {
+    name: String,
+    logger: Logger,
+    logging_on: bool,
+    phase: Phase,
+    deck: Deck,
+    options: BuildOptions,
+    variables: Vec<Variable>,
+    values: Vec<f64>,
+    equilibrium: Equilibrium,
+    /// The last good solution.
+    solution: Option<Solution>,
+    /// `solution` reflects the current inputs and parameters.
+    solved: bool,
+    /// Parameters changed: the system must be rebuilt before the next solve.
+    rebuild: bool,
+    linearization: Option<Linearization>,
+    time: f64,
+}
+
+/// fmuResourceLocation (a `file:` URI; fmpy sends `file:///.../resources`, other masters add a
+/// trailing slash or a `localhost` host, and may percent-encode) -> a directory.
+pub fn resource_directory(uri: &str) -> Result<PathBuf, String> {
+    let rest = uri
+        .strip_prefix("file:")
+        .ok_or_else(|| format!("fmuResourceLocation {uri:?} is not a file: URI"))?;
+    let path = if let Some(after) = rest.strip_prefix("//") {
+        // file://host/path: only an empty host or localhost is local.
+        let slash = after.find('/').unwrap_or(after.len());
+        let (host, path) = after.split_at(slash);
+        if !(host.is_empty() || host.eq_ignore_ascii_case("localhost")) {
+            return Err(format!("fmuResourceLocation {uri:?} names a remote host"));
+        }
+        path
+    } else {
+        rest
+    };
+    let mut bytes = Vec::with_capacity(path.len());
+    let raw = path.as_bytes();
+    let mut i = 0;
+    while i < raw.len() {
+        if raw[i] == b'%' && i + 2 < raw.len() {
+            let hex = std::str::from_utf8(&raw[i + 1..i + 3]).unwrap_or("");
+            if let Ok(b) = u8::from_str_radix(hex, 16) {
+                bytes.push(b);
+                i += 3;
+                continue;
+            }
+        }
+        bytes.push(raw[i]);
+        i += 1;
+    }
+    let decoded = String::from_utf8(bytes)
+        .map_err(|_| format!("fmuResourceLocation {uri:?} is not UTF-8 after decoding"))?;
+    if decoded.is_empty() {
+        return Err(format!("fmuResourceLocation {uri:?} has no path"));
+    }
+    Ok(PathBuf::from(decoded))
+}
+
+/// Reads resources/build.txt and the deck, and builds the system with the build options.
+pub fn load_resources(directory: &Path) -> Result<(String, Deck, BuildOptions), String> {
+    let read = |name: &str| {
+        let path = directory.join(name);
+        std::fs::read_to_string(&path).map_err(|e| format!("cannot read {}: {e}", path.display()))
+    };
+    let options = BuildOptions::from_text(&read("build.txt")?)?;
+    let text = read(&options.deck_file)?;
+    let parsed = deck::parse(&text).map_err(|e| format!("{}: {e}", options.deck_file))?;
+    Ok((text, parsed.deck, options))
+}
+
+/// The system of a deck with explicit environment values.
+pub fn build_system(deck: &Deck, options: &BuildOptions) -> Result<System, String> {
+    let env = EnvironmentSettings {
+        depth: options.depth,
+        rho: options.rho,
+        g: options.g,
+    };
+    System::from_deck(deck, &env, &mut Vec::new()).map_err(|e| e.to_string())
+}
+
+impl Instance {
+    /// fmi2Instantiate for co-simulation: reads the resources, rebuilds the variable table and
+    /// checks that its GUID is the one the master read from modelDescription.xml.
+    pub fn instantiate(
+        name: &str,
+        guid: &str,
+        resources: &Path,
+        logger: Logger,
+        logging_on: bool,
+    ) -> Result<Instance, String> {
+        let (text, deck, options) = load_resources(resources)?;
+        let system = build_system(&deck, &options)?;
+        let variables = variables::variables(&system, &options);
+        let expected = variables::guid(&text, &options, &variables);
+        if expected != guid {
+            return Err(format!(
+                "GUID mismatch: modelDescription.xml says {guid} but the resources give \
+                 {expected} (the FMU's files do not belong together)"
+            ));
+        }
+        let values = variables.iter().map(|v| v.start.unwrap_or(0.0)).collect();
+        Ok(Instance {
+            name: name.to_string(),
+            logger,
+            logging_on,
+            phase: Phase::Instantiated,
+            deck,
+            options,
+            variables,
+            values,
+            equilibrium: Equilibrium::new(system),
+            solution: None,
+            solved: false,
+            rebuild: false,
+            linearization: None,
+            time: 0.0,
+        })
+    }
+
+    /// The instance name given at fmi2Instantiate.
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// Logs through the master's logger: errors, discards and warnings always; the rest only
+    /// with debug logging on.
+    pub fn log(&mut self, status: Status, message: &str) {
+        let category = match status {
+            Status::Ok => "logInfo",
+            Status::Warning => "logStatusWarning",
+            Status::Discard => "logStatusDiscard",
+            Status::Error => "logStatusError",
+        };
+        if status != Status::Ok || self.logging_on {
+            (self.logger)(status, category, message);
+        }
+    }
+
+    pub fn set_debug_logging(&mut self, on: bool) -> Result<Status, Failure> {
+        self.logging_on = on;
+        Ok(Status::Ok)
+    }
+
+    fn require(&self, function: &str, allowed: &[Phase]) -> Result<(), Failure> {
+        if allowed.contains(&self.phase) {
+            Ok(())
+        } else {
+            Err(Failure::error(format!(
+                "{function} is not allowed in the {} state",
+                self.phase.name()
+            )))
+        }
+    }
+
+    pub fn setup_experiment(&mut self, start_time: f64) -> Result<Status, Failure> {
+        self.require("fmi2SetupExperiment", &[Phase::Instantiated])?;
+        if !start_time.is_finite() {
+            return Err(Failure::error(format!(
+                "fmi2SetupExperiment: startTime {start_time} is not finite"
+            )));
+        }
+        self.time = start_time;
+        Ok(Status::Ok)
+    }
+
+    pub fn enter_initialization_mode(&mut self) -> Result<Status, Failure> {
+        self.require("fmi2EnterInitializationMode", &[Phase::Instantiated])?;
+        self.phase = Phase::InitializationMode;
+        Ok(Status::Ok)
+    }
+
+    /// Leaves initialization with a solved system: a deck that cannot be solved at the start
+    /// values is an error here.
+    pub fn exit_initialization_mode(&mut self) -> Result<Status, Failure> {
+        self.require("fmi2ExitInitializationMode", &[Phase::InitializationMode])?;
+        match self.ensure_solved("fmi2ExitInitializationMode") {
+            Ok(_) => {}
+            Err(f) => {
+                return Err(Failure::error(f.message));
+            }
+        }
+        self.phase = Phase::StepComplete;
+        Ok(Status::Ok)
+    }
+
+    pub fn terminate(&mut self) -> Result<Status, Failure> {
+        self.require("fmi2Terminate", &[Phase::StepComplete])?;
+        self.phase = Phase::Terminated;
+        Ok(Status::Ok)
+    }
+
+    /// fmi2Reset: back to the start values, as after fmi2Instantiate.
+    pub fn reset(&mut self) -> Result<Status, Failure> {
+        let system = build_system(&self.deck, &self.options).map_err(Failure::error)?;
+        self.values = self
+            .variables
+            .iter()
+            .map(|v| v.start.unwrap_or(0.0))
+            .collect();
+        self.equilibrium = Equilibrium::new(system);
+        self.solution = None;
+        self.solved = false;
+        self.rebuild = false;
+        self.linearization = None;
+        self.time = 0.0;
+        self.phase = Phase::Instantiated;
+        Ok(Status::Ok)
+    }
+
+    fn variable(&self, function: &str, vr: u32) -> Result<&Variable, Failure> {
+        vr.checked_sub(1)
+            .and_then(|i| self.variables.get(i as usize))
+            .ok_or_else(|| {
+                Failure::error(format!(
+                    "{function}: value reference {vr} is not a Real variable of this FMU \
+                     (1..={})",
+                    self.variables.len()
+                ))
+            })
+    }
+
+    /// fmi2SetReal: all values are checked (finite, settable now) before any is applied.
+    pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Result<Status, Failure> {
+        const F: &str = "fmi2SetReal";
+        self.require(
+            F,
+            &[
+                Phase::Instantiated,
+                Phase::InitializationMode,
+                Phase::StepComplete,
+            ],
+        )?;
+        for (&vr, &value) in vrs.iter().zip(values) {
+            let v = self.variable(F, vr)?;
+            match v.causality {
+                Causality::Output => {
+                    return Err(Failure::error(format!(
+                        "{F}: {} is an output and cannot be set",
+                        v.name
+                    )))
+                }
+                Causality::Parameter if self.phase == Phase::StepComplete => {
+                    return Err(Failure::error(format!(
+                        "{F}: {} is a fixed parameter; it can be set only before \
+                         fmi2ExitInitializationMode",
+                        v.name
+                    )))
+                }
+                _ => {}
+            }
+            if !value.is_finite() {
+                return Err(Failure::error(format!(
+                    "{F}: {} = {value} is not finite; the value was refused and nothing changed",
+                    v.name
+                )));
+            }
+            if let Err(message) = check_parameter(v, value) {
+                return Err(Failure::error(format!("{F}: {message}")));
+            }
+        }
+        for (&vr, &value) in vrs.iter().zip(values) {
+            let index = vr as usize - 1;
+            if self.values[index] != value {
+                self.values[index] = value;
+                self.solved = false;
+                if self.variables[index].causality == Causality::Parameter {
+                    self.rebuild = true;
+                }
+            }
+        }
+        Ok(Status::Ok)
+    }
+
+    /// The system with the current parameter values.
+    fn rebuild_system(&mut self) -> Result<(), Failure> {
+        let mut options = self.options.clone();
+        let mut lengths = Vec::new();
+        for (v, &value) in self.variables.iter().zip(&self.values) {
+            match v.binding {
+                Binding::Depth => options.depth = Some(value),
+                Binding::Rho => options.rho = Some(value),
+                Binding::Gravity => options.g = Some(value),
+                Binding::Length { element } => lengths.push((element, value)),
+                _ => {}
+            }
+        }
+        let mut system = build_system(&self.deck, &options)
+            .map_err(|e| Failure::error(format!("the parameters give no valid system: {e}")))?;
+        for (element, L) in lengths {
+            system.elements[element].properties.L = L;
+        }
+        self.equilibrium = Equilibrium::new(system);
+        self.rebuild = false;
+        Ok(())
+    }
+
+    /// Vessel node positions from the inputs.
+    fn vessel_positions(&self) -> Vec<(usize, [f64; 3])> {
+        let system = self.equilibrium.system();
+        match self.options.input_mode {
+            InputMode::Nodes => {
+                let mut out: Vec<(usize, [f64; 3])> = Vec::new();
+                for (v, &value) in self.variables.iter().zip(&self.values) {
+                    if let Binding::VesselPosition { node, axis } = v.binding {
+                        match out.iter_mut().find(|(n, _)| *n == node) {
+                            Some((_, p)) => p[axis] = value,
+                            None => {
+                                let mut p = system.nodes[node].position;
+                                p[axis] = value;
+                                out.push((node, p));
+                            }
+                        }
+                    }
+                }
+                out
+            }
+            InputMode::Pose => {
+                let (reference, pose) = self.pose();
+                system
+                    .vessel_nodes()
+                    .into_iter()
+                    .map(|v| {
+                        let p = system.nodes[v].position;
+                        let arm = [0, 1, 2].map(|i| p[i] - reference[i]);
+                        let q = pose.apply(arm);
+                        (v, [0, 1, 2].map(|i| reference[i] + q[i]))
+                    })
+                    .collect()
+            }
+        }
+    }
+
+    /// The reference point (at zero pose) and the pose of the reference point.
+    fn pose(&self) -> ([f64; 3], Pose) {
+        let mut reference = [0.0; 3];
+        let mut pose = Pose::default();
+        for (v, &value) in self.variables.iter().zip(&self.values) {
+            match v.binding {
+                Binding::Reference { axis } => reference[axis] = value,
+                Binding::Pose { dof } if dof < 3 => pose.translation[dof] = value,
+                Binding::Pose { dof } => pose.rotation[dof - 3] = value,
+                _ => {}
+            }
+        }
+        (reference, pose)
+    }
+
+    /// The current position of the reference point (moments are about it).
+    fn reference_now(&self) -> [f64; 3] {
+        let (reference, pose) = self.pose();
+        [0, 1, 2].map(|i| reference[i] + pose.translation[i])
+    }
+
+    /// Solves for the current inputs unless the last solution already reflects them. On
+    /// failure the last good solution stays and the result is Discard (Error if there is none).
+    fn ensure_solved(&mut self, function: &str) -> Result<Status, Failure> {
+        if self.solved {
+            return Ok(Status::Ok);
+        }
+        if self.rebuild {
+            self.rebuild_system()?;
+        }
+        for (node, p) in self.vessel_positions() {
+            self.equilibrium
+                .set_position(node, p)
+                .map_err(|e| Failure::error(format!("{function}: {e}")))?;
+        }
+        match self.equilibrium.solve() {
+            Ok(s) => {
+                self.solution = Some(s);
+                self.solved = true;
+                self.linearization = None;
+                Ok(Status::Ok)
+            }
+            Err(e) => {
+                let kept = if self.solution.is_some() {
+                    "; the last good solution is kept"
+                } else {
+                    ""
+                };
+                Err(Failure {
+                    status: if self.solution.is_some() {
+                        Status::Discard
+                    } else {
+                        Status::Error
+                    },
+                    message: format!("{function}: the mooring could not be solved: {e}{kept}"),
+                })
+            }
+        }
+    }
+
+    fn ensure_linearized(&mut self, function: &str) -> Result<(), Failure> {
+        if self.linearization.is_some() {
+            return Ok(());
+        }
+        let solution = self
+            .solution
+            .as_ref()
+            .ok_or_else(|| Failure::error(format!("{function}: there is no solution yet")))?;
+        let nodes = self
+            .equilibrium
+            .vessel_stiffness(solution)
+            .map_err(|e| Failure::error(format!("{function}: stiffness: {e}")))?;
+        let body = (self.options.input_mode == InputMode::Pose).then(|| {
+            body_stiffness(
+                &nodes,
+                solution,
+                self.equilibrium.system(),
+                self.reference_now(),
+            )
+        });
+        self.linearization = Some(Linearization { nodes, body });
+        Ok(())
+    }
+
+    /// fmi2GetReal. Parameters and inputs read back their values; outputs come from a solve
+    /// at the current inputs (made now if needed).
+    pub fn get_real(&mut self, vrs: &[u32], out: &mut [f64]) -> Result<Status, Failure> {
+        const F: &str = "fmi2GetReal";
+        self.require(
+            F,
+            &[
+                Phase::InitializationMode,
+                Phase::StepComplete,
+                Phase::Terminated,
+            ],
+        )?;
+        let mut needs_solution = false;
+        let mut needs_stiffness = false;
+        for &vr in vrs {
+            let v = self.variable(F, vr)?;
+            if v.causality == Causality::Output {
+                needs_solution = true;
+                needs_stiffness |= matches!(v.binding, Binding::Stiffness { .. });
+            }
+        }
+        let mut status = Status::Ok;
+        if needs_solution && self.phase != Phase::Terminated {
+            if let Err(f) = self.ensure_solved(F) {
+                if f.status == Status::Error {
+                    return Err(f);
+                }
+                self.log(f.status, &f.message);
+                status = f.status;
+            }
+        }
+        if needs_solution && self.solution.is_none() {
+            return Err(Failure::error(format!("{F}: there is no solution yet")));
+        }
+        if needs_stiffness {
+            self.ensure_linearized(F)?;
+        }
+        for (&vr, slot) in vrs.iter().zip(out.iter_mut()) {
+            *slot = self.value(vr as usize - 1);
+        }
+        Ok(status)
+    }
+
+    /// The value of variable `index` (0-based) from the values and the last solution.
+    fn value(&self, index: usize) -> f64 {
+        let v = &self.variables[index];
+        if v.causality != Causality::Output {
+            return self.values[index];
+        }
+        let s = self.solution.as_ref().expect("checked by get_real");
+        let system = self.equilibrium.system();
+        match v.binding {
+            Binding::VesselLoad { node, axis } => {
+                let mut f = 0.0;
+                for (e, st) in system.elements.iter().zip(&s.elements) {
+                    if e.fairlead == node {
+                        f += st.fairlead_force()[axis];
+                    }
+                    if e.anchor == node {
+                        f += st.anchor_force()[axis];
+                    }
+                }
+                f
+            }
+            Binding::Line { element, quantity } => {
+                let x = &s.elements[element].solution;
+                match quantity {
+                    LineQuantity::FairleadTension => x.fairlead_tension(),
+                    LineQuantity::AnchorTension => x.anchor_tension(),
+                    LineQuantity::H => x.H,
+                    LineQuantity::V => x.V,
+                    LineQuantity::LayLength => x.LB,
+                }
+            }
+            Binding::NodePosition { node, axis } => s.positions[node][axis],
+            Binding::SolvedLength { element } => s.elements[element].L,
+            Binding::Stiffness { row, col } => {
+                let l = self.linearization.as_ref().expect("checked by get_real");
+                match &l.body {
+                    Some(body) => body[row][col],
+                    None => l.nodes.matrix[row][col],
+                }
+            }
+            Binding::BodyLoad { dof } => {
+                body_load(s, system, &system.vessel_nodes(), self.reference_now())[dof]
+            }
+            Binding::Iterations => s.iterations as f64,
+            Binding::Residual => s.residual,
+            _ => self.values[index],
+        }
+    }
+
+    /// fmi2DoStep: the quasi-static mooring has no state of its own in time; each step solves
+    /// at the current inputs (warm-started), unless they did not change.
+    pub fn do_step(&mut self, current: f64, step: f64) -> Result<Status, Failure> {
+        const F: &str = "fmi2DoStep";
+        self.require(F, &[Phase::StepComplete])?;
+        if !(current.is_finite() && step.is_finite() && step >= 0.0) {
+            return Err(Failure::error(format!(
+                "{F}: currentCommunicationPoint {current} and communicationStepSize {step} \
+                 must be finite, the step >= 0"
+            )));
+        }
+        self.ensure_solved(F)?;
+        self.time = current + step;
+        Ok(Status::Ok)
+    }
+
+    /// The time of the last completed step [s].
+    pub fn time(&self) -> f64 {
+        self.time
+    }
+
+    /// fmi2GetDirectionalDerivative: d(unknowns)/d(knowns) . dv for vessel loads (or the
+    /// platform load) with respect to the position (or pose) inputs: the stiffness, negated.
+    pub fn directional_derivative(
+        &mut self,
+        unknowns: &[u32],
+        knowns: &[u32],
+        dv_known: &[f64],
+        dv_unknown: &mut [f64],
+    ) -> Result<Status, Failure> {
+        const F: &str = "fmi2GetDirectionalDerivative";
+        self.require(
+            F,
+            &[
+                Phase::InitializationMode,
+                Phase::StepComplete,
+                Phase::Terminated,
+            ],
+        )?;
+        for &vr in unknowns {
+            let v = self.variable(F, vr)?;
+            if !matches!(
+                v.binding,
+                Binding::VesselLoad { .. } | Binding::BodyLoad { .. }
+            ) {
+                return Err(Failure::error(format!(
+                    "{F}: unknown {} is not a vessel or platform load; directional \
+                     derivatives are provided for the loads only",
+                    v.name
+                )));
+            }
+        }
+        for &vr in knowns {
+            let v = self.variable(F, vr)?;
+            if v.causality != Causality::Input {
+                return Err(Failure::error(format!(
+                    "{F}: known {} is not an input",
+                    v.name
+                )));
+            }
+        }
+        if dv_known.iter().any(|x| !x.is_finite()) {
+            return Err(Failure::error(format!("{F}: dvKnown is not finite")));
+        }
+        let mut status = Status::Ok;
+        if self.phase != Phase::Terminated {
+            if let Err(f) = self.ensure_solved(F) {
+                if f.status == Status::Error {
+                    return Err(f);
+                }
+                self.log(f.status, &f.message);
+                status = f.status;
+            }
+        }
+        self.ensure_linearized(F)?;
+        for (slot, &u) in dv_unknown.iter_mut().zip(unknowns) {
+            *slot = knowns
+                .iter()
+                .zip(dv_known)
+                .map(|(&k, &dv)| self.derivative(u as usize - 1, k as usize - 1) * dv)
+                .sum();
+        }
+        Ok(status)
+    }
+
+    /// d(output `unknown`)/d(input `known`) (0-based variable indices).
+    fn derivative(&self, unknown: usize, known: usize) -> f64 {
+        let l = self.linearization.as_ref().expect("linearized");
+        let vessels = &l.nodes.nodes;
+        let slot = |node: usize| vessels.iter().position(|&v| v == node).expect("vessel");
+        let solution = self.solution.as_ref().expect("solved");
+        let (_, pose) = self.pose();
+        let now = self.reference_now();
+        // dF_k/dx_j = -K_kj; the rows of an unknown as a function of the 3n node coordinates.
+        let node_row = |k: usize, axis: usize| -> Vec<f64> {
+            l.nodes.matrix[3 * k + axis].iter().map(|x| -x).collect()
+        };
+        match (
+            self.variables[unknown].binding,
+            self.variables[known].binding,
+        ) {
+            (Binding::VesselLoad { node, axis }, Binding::VesselPosition { node: j, axis: b }) => {
+                -l.nodes.matrix[3 * slot(node) + axis][3 * slot(j) + b]
+            }
+            (Binding::VesselLoad { node, axis }, Binding::Pose { dof }) => {
+                // dx_j/dq: translation -> identity; rotation -> omega x r_j, omega = E dq.
+                let row = node_row(slot(node), axis);
+                let mut sum = 0.0;
+                for (j, &v) in vessels.iter().enumerate() {
+                    let r = [0, 1, 2].map(|i| solution.positions[v][i] - now[i]);
+                    let dx = if dof < 3 {
+                        let mut e = [0.0; 3];
+                        e[dof] = 1.0;
+                        e
+                    } else {
+                        let w = euler_rate_axis(&pose, dof - 3);
+                        [
+                            w[1] * r[2] - w[2] * r[1],
+                            w[2] * r[0] - w[0] * r[2],
+                            w[0] * r[1] - w[1] * r[0],
+                        ]
+                    };
+                    sum += (0..3).map(|b| row[3 * j + b] * dx[b]).sum::<f64>();
+                }
+                sum
+            }
+            (Binding::BodyLoad { dof: i }, Binding::Pose { dof }) => {
+                let body = l.body.as_ref().expect("pose inputs have K_body");
+                if dof < 3 {
+                    -body[i][dof]
+                } else {
+                    let w = euler_rate_axis(&pose, dof - 3);
+                    -(0..3).map(|c| body[i][3 + c] * w[c]).sum::<f64>()
+                }
+            }
+            _ => 0.0,
+        }
+    }
+
+    /// fmi2GetFMUstate.
+    pub fn snapshot(&self) -> Snapshot {
+        Snapshot {
+            phase: self.phase,
+            time: self.time,
+            values: self.values.clone(),
+            warm: self.equilibrium.warm_state(),
+            solution: self.solution.clone(),
+            solved: self.solved,
+        }
+    }
+
+    /// fmi2SetFMUstate: everything as it was, including the state-machine phase (masters may
+    /// restore into a fresh instance).
+    pub fn restore(&mut self, snapshot: &Snapshot) -> Result<Status, Failure> {
+        if snapshot.values.len() != self.values.len() {
+            return Err(Failure::error(
+                "fmi2SetFMUstate: the state belongs to a different FMU (variable count differs)",
+            ));
+        }
+        let parameters_differ = self
+            .variables
+            .iter()
+            .zip(self.values.iter().zip(&snapshot.values))
+            .any(|(v, (a, b))| v.causality == Causality::Parameter && a != b);
+        self.values = snapshot.values.clone();
+        if parameters_differ || self.rebuild {
+            self.rebuild_system()?;
+        }
+        self.equilibrium.restore(snapshot.warm.clone());
+        self.phase = snapshot.phase;
+        self.time = snapshot.time;
+        self.solution = snapshot.solution.clone();
+        self.solved = snapshot.solved;
+        self.linearization = None;
+        Ok(Status::Ok)
+    }
+
+    pub fn phase(&self) -> Phase {
+        self.phase
+    }
+
+    /// Checks that a snapshot's arrays fit this instance (for deserialized states).
+    pub fn fits(&self, snapshot: &Snapshot) -> bool {
+        let system = self.equilibrium.system();
+        snapshot.values.len() == self.values.len()
+            && snapshot.warm.positions.len() == system.nodes.len()
+            && snapshot.warm.lengths.len() == system.elements.len()
+            && snapshot.warm.guesses.len() == system.elements.len()
+            && snapshot
+                .solution
+                .as_ref()
+                .is_none_or(|s| s.elements.len() == system.elements.len())
+    }
+
+    /// The code of a phase, for serialization.
+    pub fn phase_code(phase: Phase) -> u8 {
+        phase.code()
+    }
+
+    /// A phase from its code.
+    pub fn phase_from_code(code: u8) -> Option<Phase> {
+        Phase::from_code(code)
+    }
+}
+
+/// The global angular-velocity axis of Euler angle `k` (0 roll, 1 pitch, 2 yaw) for
+/// R = Rz(yaw) Ry(pitch) Rx(roll): roll turns about Rz Ry e_x, pitch about Rz e_y, yaw about e_z.
+fn euler_rate_axis(pose: &Pose, k: usize) -> [f64; 3] {
+    let [_, pitch, yaw] = pose.rotation;
+    let (sp, cp) = pitch.sin_cos();
+    let (sy, cy) = yaw.sin_cos();
+    match k {
+        0 => [cy * cp, sy * cp, -sp],
+        1 => [-sy, cy, 0.0],
+        _ => [0.0, 0.0, 1.0],
+    }
+}
+
+/// Physical limits of parameters that would otherwise fail deep in the solver.
+fn check_parameter(v: &Variable, value: f64) -> Result<(), String> {
+    match v.binding {
+        Binding::Depth | Binding::Rho | Binding::Gravity | Binding::Length { .. }
+            if value <= 0.0 =>
+        {
+            Err(format!("{} must be positive, got {value}", v.name))
+        }
+        _ => Ok(()),
+    }
+}

@@ -1,0 +1,268 @@
+//! Serialized FMU states (fmi2SerializeFMUstate): a little-endian byte format that restores
+//! bit for bit. Layout: magic "MSQS", a format version, then the snapshot's fields in order.
+#![allow(non_snake_case)]
+
+use super::instance::{Instance, Snapshot};
+use crate::catenary::Regime;
+use crate::element::ElementSolution;
+use crate::equilibrium::{ElementState, Solution, WarmStart, WarmState};
+
+const MAGIC: &[u8; 4] = b"MSQS";
+const VERSION: u32 = 1;
+
+struct Writer(Vec<u8>);
+
+impl Writer {
+    fn f64(&mut self, x: f64) {
+        self.0.extend_from_slice(&x.to_le_bytes());
+    }
+    fn u64(&mut self, x: u64) {
+        self.0.extend_from_slice(&x.to_le_bytes());
+    }
+    fn u8(&mut self, x: u8) {
+        self.0.push(x);
+    }
+    fn point(&mut self, p: &[f64; 3]) {
+        p.iter().for_each(|&x| self.f64(x));
+    }
+    fn element(&mut self, e: &ElementState) {
+        self.f64(e.l);
+        self.f64(e.h);
+        self.f64(e.direction[0]);
+        self.f64(e.direction[1]);
+        self.f64(e.L);
+        let s = &e.solution;
+        for x in [s.H, s.V, s.HA, s.VA, s.LB] {
+            self.f64(x);
+        }
+        let code = Regime::ALL.iter().position(|r| *r == s.regime).unwrap_or(0);
+        self.u8(code as u8);
+        s.stiffness.iter().flatten().for_each(|&k| self.f64(k));
+        self.u64(s.iterations as u64);
+        self.f64(s.residual);
+    }
+}
+
+struct Reader<'a> {
+    bytes: &'a [u8],
+    at: usize,
+}
+
+impl Reader<'_> {
+    fn take(&mut self, n: usize) -> Result<&[u8], String> {
+        let end = self.at.checked_add(n).filter(|&e| e <= self.bytes.len());
+        let end = end.ok_or_else(|| format!("the state ends early at byte {}", self.at))?;
+        let slice = &self.bytes[self.at..end];
+        self.at = end;
+        Ok(slice)
+    }
+    fn f64(&mut self) -> Result<f64, String> {
+        Ok(f64::from_le_bytes(
+            self.take(8)?.try_into().expect("8 bytes"),
+        ))
+    }
+    fn u64(&mut self) -> Result<u64, String> {
+        Ok(u64::from_le_bytes(
+            self.take(8)?.try_into().expect("8 bytes"),
+        ))
+    }
+    fn u8(&mut self) -> Result<u8, String> {
+        Ok(self.take(1)?[0])
+    }
+    /// A length, bounded by what is left (so a corrupt state cannot ask for huge buffers).
+    fn len(&mut self, bytes_each: usize) -> Result<usize, String> {
+        let n = self.u64()? as usize;
+        if n.saturating_mul(bytes_each) > self.bytes.len() - self.at {
+            return Err(format!("the state claims {n} entries that it cannot hold"));
+        }
+        Ok(n)
+    }
+    fn point(&mut self) -> Result<[f64; 3], String> {
+        Ok([self.f64()?, self.f64()?, self.f64()?])
+    }
+    fn element(&mut self) -> Result<ElementState, String> {
+        let (l, h, dx, dy, L) = (
+            self.f64()?,
+            self.f64()?,
+            self.f64()?,
+            self.f64()?,
+            self.f64()?,
+        );
+        let (H, V, HA, VA, LB) = (
+            self.f64()?,
+            self.f64()?,
+            self.f64()?,
+            self.f64()?,
+            self.f64()?,
+        );
+        let code = self.u8()? as usize;
+        let regime = *Regime::ALL
+            .get(code)
+            .ok_or_else(|| format!("unknown regime code {code}"))?;
+        let mut stiffness = [[0.0; 2]; 2];
+        for row in stiffness.iter_mut() {
+            for k in row.iter_mut() {
+                *k = self.f64()?;
+            }
+        }
+        let iterations = self.u64()? as usize;
+        let residual = self.f64()?;
+        Ok(ElementState {
+            l,
+            h,
+            direction: [dx, dy],
+            L,
+            solution: ElementSolution {
+                H,
+                V,
+                HA,
+                VA,
+                LB,
+                regime,
+                stiffness,
+                iterations,
+                residual,
+            },
+        })
+    }
+}
+
+fn write_points(w: &mut Writer, points: &[[f64; 3]]) {
+    w.u64(points.len() as u64);
+    points.iter().for_each(|p| w.point(p));
+}
+
+fn write_elements(w: &mut Writer, elements: &[ElementState]) {
+    w.u64(elements.len() as u64);
+    elements.iter().for_each(|e| w.element(e));
+}
+
+/// The bytes of a snapshot.
+pub fn serialize(s: &Snapshot) -> Vec<u8> {
+    let mut w = Writer(Vec::new());
+    w.0.extend_from_slice(MAGIC);
+    w.0.extend_from_slice(&VERSION.to_le_bytes());
+    w.u8(Instance::phase_code(s.phase));
+    w.f64(s.time);
+    w.u8(s.solved as u8);
+    w.u64(s.values.len() as u64);
+    s.values.iter().for_each(|&x| w.f64(x));
+    let warm = &s.warm;
+    write_points(&mut w, &warm.positions);
+    w.u64(warm.lengths.len() as u64);
+    warm.lengths.iter().for_each(|&x| w.f64(x));
+    w.u64(warm.guesses.len() as u64);
+    for g in &warm.guesses {
+        match g {
+            None => w.u8(0),
+            Some(g) => {
+                w.u8(1);
+                for x in [g.l, g.h, g.H, g.V] {
+                    w.f64(x);
+                }
+                g.K.iter().flatten().for_each(|&k| w.f64(k));
+            }
+        }
+    }
+    match &warm.converged {
+        None => w.u8(0),
+        Some((positions, elements)) => {
+            w.u8(1);
+            write_points(&mut w, positions);
+            write_elements(&mut w, elements);
+        }
+    }
+    match &s.solution {
+        None => w.u8(0),
+        Some(sol) => {
+            w.u8(1);
+            write_points(&mut w, &sol.positions);
+            write_elements(&mut w, &sol.elements);
+            write_points(&mut w, &sol.node_forces);
+            w.u64(sol.iterations as u64);
+            w.f64(sol.residual);
+            w.f64(sol.force_scale);
+        }
+    }
+    w.0
+}
+
+fn read_points(r: &mut Reader) -> Result<Vec<[f64; 3]>, String> {
+    let n = r.len(24)?;
+    (0..n).map(|_| r.point()).collect()
+}
+
+fn read_elements(r: &mut Reader) -> Result<Vec<ElementState>, String> {
+    let n = r.len(90)?;
+    (0..n).map(|_| r.element()).collect()
+}
+
+/// A snapshot from `serialize`'s bytes; an error says what is wrong with them.
+pub fn deserialize(bytes: &[u8]) -> Result<Snapshot, String> {
+    let mut r = Reader { bytes, at: 0 };
+    if r.take(4)? != MAGIC {
+        return Err("not an msqs FMU state (bad magic)".to_string());
+    }
+    let version = u32::from_le_bytes(r.take(4)?.try_into().expect("4 bytes"));
+    if version != VERSION {
+        return Err(format!(
+            "msqs FMU state version {version}, expected {VERSION}"
+        ));
+    }
+    let code = r.u8()?;
+    let phase =
+        Instance::phase_from_code(code).ok_or_else(|| format!("unknown phase code {code}"))?;
+    let time = r.f64()?;
+    let solved = r.u8()? != 0;
+    let n = r.len(8)?;
+    let values = (0..n).map(|_| r.f64()).collect::<Result<Vec<_>, _>>()?;
+    let positions = read_points(&mut r)?;
+    let n = r.len(8)?;
+    let lengths = (0..n).map(|_| r.f64()).collect::<Result<Vec<_>, _>>()?;
+    let n = r.len(1)?;
+    let mut guesses = Vec::with_capacity(n);
+    for _ in 0..n {
+        guesses.push(match r.u8()? {
+            0 => None,
+            _ => {
+                let (l, h, H, V) = (r.f64()?, r.f64()?, r.f64()?, r.f64()?);
+                let K = [[r.f64()?, r.f64()?], [r.f64()?, r.f64()?]];
+                Some(WarmStart { l, h, H, V, K })
+            }
+        });
+    }
+    let converged = match r.u8()? {
+        0 => None,
+        _ => Some((read_points(&mut r)?, read_elements(&mut r)?)),
+    };
+    let solution = match r.u8()? {
+        0 => None,
+        _ => Some(Solution {
+            positions: read_points(&mut r)?,
+            elements: read_elements(&mut r)?,
+            node_forces: read_points(&mut r)?,
+            iterations: r.u64()? as usize,
+            residual: r.f64()?,
+            force_scale: r.f64()?,
+        }),
+    };
+    if r.at != bytes.len() {
+        return Err(format!(
+            "{} bytes left over after the state",
+            bytes.len() - r.at
+        ));
+    }
+    Ok(Snapshot {
+        phase,
+        time,
+        values,
+        warm: WarmState {
+            positions,
+            lengths,
+            guesses,
+            converged,
+        },
+        solution,
+        solved,
+    })
+}

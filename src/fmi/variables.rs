@@ -1,0 +1,511 @@
+//! The FMU's variables, derived from the deck by one function that both `fmu-build` (to write
+//! modelDescription.xml) and the FMU binary (at fmi2Instantiate) run, so the two cannot drift.
+//!
+//! Names (structured): parameters `env.depth`, `env.rho`, `env.g`, `line[k].L` (k = element id)
+//! and, with pose inputs, `platform.reference.x/y/z`; inputs `vessel[k].x/y/z` (k = node id) or
+//! `platform.x, .y, .z, .roll, .pitch, .yaw`; outputs `vessel[k].Fx/Fy/Fz` (the load on the
+//! vessel at that node), `line[k].T_fair`, `.T_anch`, `.H`, `.V`, `.L_B`, `node[k].x/y/z` for
+//! Connect nodes, `line[k].L_solved` for iterated lengths, `K[i,j]` (1-based; K_nodes, or K_body
+//! with pose inputs), `platform.Fx .. platform.Mz` with pose inputs, `solver.iterations`,
+//! `solver.residual`.
+
+use crate::deck::NodeKind;
+use crate::model::System;
+
+/// Which inputs the FMU takes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum InputMode {
+    /// x, y, z of every Vessel node.
+    Nodes,
+    /// One rigid-body pose (x, y, z, roll, pitch, yaw) about a reference point.
+    Pose,
+}
+
+impl InputMode {
+    pub fn name(self) -> &'static str {
+        match self {
+            InputMode::Nodes => "nodes",
+            InputMode::Pose => "pose",
+        }
+    }
+
+    pub fn parse(text: &str) -> Option<InputMode> {
+        match text {
+            "nodes" => Some(InputMode::Nodes),
+            "pose" => Some(InputMode::Pose),
+            _ => None,
+        }
+    }
+}
+
+/// What `fmu-build` was told, stored in the FMU's resources next to the deck.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BuildOptions {
+    pub input_mode: InputMode,
+    /// Water depth [m]; `None`: the deck's default (the deepest Fix node).
+    pub depth: Option<f64>,
+    /// Water density [kg/m^3]; `None`: 1025.
+    pub rho: Option<f64>,
+    /// Gravity [m/s^2]; `None`: 9.81.
+    pub g: Option<f64>,
+    /// File name of the deck inside resources/.
+    pub deck_file: String,
+}
+
+impl BuildOptions {
+    /// The `resources/build.txt` text: one `key = value` per line.
+    pub fn to_text(&self) -> String {
+        let opt = |v: Option<f64>| v.map_or("default".to_string(), |v| format!("{v:?}"));
+        format!(
+            "# msqs FMU build options\ninputs = {}\ndepth = {}\nrho = {}\ng = {}\ndeck = {}\n",
+            self.input_mode.name(),
+            opt(self.depth),
+            opt(self.rho),
+            opt(self.g),
+            self.deck_file
+        )
+    }
+
+    /// Reads `to_text`'s format back.
+    pub fn from_text(text: &str) -> Result<BuildOptions, String> {
+        let mut options = BuildOptions {
+            input_mode: InputMode::Nodes,
+            depth: None,
+            rho: None,
+            g: None,
+            deck_file: String::new(),
+        };
+        for (number, line) in text.lines().enumerate() {
+            let line = line.trim();
+            if line.is_empty() || line.starts_with('#') {
+                continue;
+            }
+            let (key, value) = line
+                .split_once('=')
+                .ok_or_else(|| format!("build.txt line {}: expected key = value", number + 1))?;
+            let (key, value) = (key.trim(), value.trim());
+            let number_or_default = |v: &str| -> Result<Option<f64>, String> {
+                if v == "default" {
+                    Ok(None)
+                } else {
+                    v.parse::<f64>()
+                        .map(Some)
+                        .map_err(|_| format!("build.txt: {key} = {v} is not a number"))
+                }
+            };
+            match key {
+                "inputs" => {
+                    options.input_mode = InputMode::parse(value)
+                        .ok_or_else(|| format!("build.txt: unknown inputs mode {value}"))?
+                }
+                "depth" => options.depth = number_or_default(value)?,
+                "rho" => options.rho = number_or_default(value)?,
+                "g" => options.g = number_or_default(value)?,
+                "deck" => options.deck_file = value.to_string(),
+                other => return Err(format!("build.txt: unknown key {other}")),
+            }
+        }
+        if options.deck_file.is_empty() {
+            return Err("build.txt names no deck".to_string());
+        }
+        Ok(options)
+    }
+}
+
+/// FMI causality.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Causality {
+    Parameter,
+    Input,
+    Output,
+}
+
+/// Per-element output quantities.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LineQuantity {
+    FairleadTension,
+    AnchorTension,
+    H,
+    V,
+    LayLength,
+}
+
+/// What a variable stands for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Binding {
+    Depth,
+    Rho,
+    Gravity,
+    /// Unstretched length of element `element` (index) [m]; the guess if iterated.
+    Length {
+        element: usize,
+    },
+    /// Reference point of the pose inputs, axis 0..3 [m].
+    Reference {
+        axis: usize,
+    },
+    /// Position of Vessel node `node` (index), axis 0..3 [m].
+    VesselPosition {
+        node: usize,
+        axis: usize,
+    },
+    /// Pose degree of freedom 0..6 (x, y, z [m], roll, pitch, yaw [rad]).
+    Pose {
+        dof: usize,
+    },
+    /// Load on the vessel at Vessel node `node`, axis 0..3 [N].
+    VesselLoad {
+        node: usize,
+        axis: usize,
+    },
+    /// Per-element result.
+    Line {
+        element: usize,
+        quantity: LineQuantity,
+    },
+    /// Solved position of Connect node `node`, axis 0..3 [m].
+    NodePosition {
+        node: usize,
+        axis: usize,
+    },
+    /// Solved unstretched length of an iterated element [m].
+    SolvedLength {
+        element: usize,
+    },
+    /// Stiffness entry (row, column), 0-based.
+    Stiffness {
+        row: usize,
+        col: usize,
+    },
+    /// 6-DOF body load component 0..6 [N, N m].
+    BodyLoad {
+        dof: usize,
+    },
+    Iterations,
+    Residual,
+}
+
+/// One FMI variable.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Variable {
+    pub name: String,
+    pub value_reference: u32,
+    pub description: String,
+    pub causality: Causality,
+    /// The unit's name in UnitDefinitions.
+    pub unit: &'static str,
+    /// Start value (parameters and inputs).
+    pub start: Option<f64>,
+    pub binding: Binding,
+}
+
+/// A unit: name and SI base exponents (kg, m, s, rad).
+pub const UNITS: [(&str, [i32; 4]); 10] = [
+    ("m", [0, 1, 0, 0]),
+    ("kg/m3", [1, -3, 0, 0]),
+    ("m/s2", [0, 1, -2, 0]),
+    ("rad", [0, 0, 0, 1]),
+    ("N", [1, 1, -2, 0]),
+    ("N.m", [1, 2, -2, 0]),
+    ("N/m", [1, 0, -2, 0]),
+    ("N/rad", [1, 1, -2, -1]),
+    ("N.m/rad", [1, 2, -2, -1]),
+    ("1", [0, 0, 0, 0]),
+];
+
+const AXES: [&str; 3] = ["x", "y", "z"];
+const POSE: [&str; 6] = ["x", "y", "z", "roll", "pitch", "yaw"];
+const LOADS: [&str; 6] = ["Fx", "Fy", "Fz", "Mx", "My", "Mz"];
+
+/// The unit of K_body entry (row, col): translations [m] and rotations [rad] by forces [N] and
+/// moments [N m].
+fn body_stiffness_unit(row: usize, col: usize) -> &'static str {
+    match (row < 3, col < 3) {
+        (true, true) => "N/m",
+        (true, false) => "N/rad",
+        (false, true) => "N", // N m per m
+        (false, false) => "N.m/rad",
+    }
+}
+
+/// The variable table of `system` built with `options`. Value references are 1, 2, ... in
+/// table order.
+pub fn variables(system: &System, options: &BuildOptions) -> Vec<Variable> {
+    let mut table = Vec::new();
+    let mut push = |name: String,
+                    description: String,
+                    causality: Causality,
+                    unit: &'static str,
+                    start: Option<f64>,
+                    binding: Binding| {
+        let value_reference = table.len() as u32 + 1;
+        table.push(Variable {
+            name,
+            value_reference,
+            description,
+            causality,
+            unit,
+            start,
+            binding,
+        });
+    };
+    let env = system.environment;
+    use Causality::*;
+    push(
+        "env.depth".into(),
+        "Water depth; the seabed is z = -depth".into(),
+        Parameter,
+        "m",
+        Some(env.depth),
+        Binding::Depth,
+    );
+    push(
+        "env.rho".into(),
+        "Water density".into(),
+        Parameter,
+        "kg/m3",
+        Some(env.rho),
+        Binding::Rho,
+    );
+    push(
+        "env.g".into(),
+        "Gravity".into(),
+        Parameter,
+        "m/s2",
+        Some(env.g),
+        Binding::Gravity,
+    );
+    for (i, e) in system.elements.iter().enumerate() {
+        push(
+            format!("line[{}].L", e.id),
+            if e.length_iterated {
+                format!(
+                    "Unstretched length of element {} (initial guess: it is solved for)",
+                    e.id
+                )
+            } else {
+                format!("Unstretched length of element {}", e.id)
+            },
+            Parameter,
+            "m",
+            Some(e.properties.L),
+            Binding::Length { element: i },
+        );
+    }
+    let vessels = system.vessel_nodes();
+    match options.input_mode {
+        InputMode::Nodes => {
+            for &v in &vessels {
+                let id = system.nodes[v].id;
+                for (axis, a) in AXES.iter().enumerate() {
+                    push(
+                        format!("vessel[{id}].{a}"),
+                        format!("Position of vessel node {id}, {a} (global)"),
+                        Input,
+                        "m",
+                        Some(system.nodes[v].position[axis]),
+                        Binding::VesselPosition { node: v, axis },
+                    );
+                }
+            }
+        }
+        InputMode::Pose => {
+            for (axis, a) in AXES.iter().enumerate() {
+                push(
+                    format!("platform.reference.{a}"),
+                    format!(
+                        "Reference point of the pose inputs at zero pose, {a}; moments and \
+                         rotations are about it"
+                    ),
+                    Parameter,
+                    "m",
+                    Some(0.0),
+                    Binding::Reference { axis },
+                );
+            }
+            for (dof, d) in POSE.iter().enumerate() {
+                push(
+                    format!("platform.{d}"),
+                    if dof < 3 {
+                        format!("Platform displacement {d} of the reference point")
+                    } else {
+                        format!(
+                            "Platform rotation {d} (R = Rz(yaw) Ry(pitch) Rx(roll), about the \
+                             reference point)"
+                        )
+                    },
+                    Input,
+                    if dof < 3 { "m" } else { "rad" },
+                    Some(0.0),
+                    Binding::Pose { dof },
+                );
+            }
+        }
+    }
+    for &v in &vessels {
+        let id = system.nodes[v].id;
+        for (axis, a) in ["Fx", "Fy", "Fz"].iter().enumerate() {
+            push(
+                format!("vessel[{id}].{a}"),
+                format!("Mooring load on the vessel at node {id}, {a} (the line forces there)"),
+                Output,
+                "N",
+                None,
+                Binding::VesselLoad { node: v, axis },
+            );
+        }
+    }
+    for (i, e) in system.elements.iter().enumerate() {
+        for (quantity, name, description, unit) in [
+            (
+                LineQuantity::FairleadTension,
+                "T_fair",
+                "fairlead tension",
+                "N",
+            ),
+            (LineQuantity::AnchorTension, "T_anch", "anchor tension", "N"),
+            (LineQuantity::H, "H", "horizontal fairlead force", "N"),
+            (LineQuantity::V, "V", "vertical fairlead force (down)", "N"),
+            (
+                LineQuantity::LayLength,
+                "L_B",
+                "unstretched length on the seabed",
+                "m",
+            ),
+        ] {
+            push(
+                format!("line[{}].{name}", e.id),
+                format!("Element {}: {description}", e.id),
+                Output,
+                unit,
+                None,
+                Binding::Line {
+                    element: i,
+                    quantity,
+                },
+            );
+        }
+    }
+    for (n, node) in system.nodes.iter().enumerate() {
+        if node.kind == NodeKind::Connect {
+            for (axis, a) in AXES.iter().enumerate() {
+                push(
+                    format!("node[{}].{a}", node.id),
+                    format!("Solved position of connect node {}, {a}", node.id),
+                    Output,
+                    "m",
+                    None,
+                    Binding::NodePosition { node: n, axis },
+                );
+            }
+        }
+    }
+    for (i, e) in system.elements.iter().enumerate() {
+        if e.length_iterated {
+            push(
+                format!("line[{}].L_solved", e.id),
+                format!("Solved unstretched length of element {}", e.id),
+                Output,
+                "m",
+                None,
+                Binding::SolvedLength { element: i },
+            );
+        }
+    }
+    let size = match options.input_mode {
+        InputMode::Nodes => 3 * vessels.len(),
+        InputMode::Pose => 6,
+    };
+    for row in 0..size {
+        for col in 0..size {
+            let (unit, description) = match options.input_mode {
+                InputMode::Nodes => (
+                    "N/m",
+                    format!(
+                        "Stiffness K_nodes[{},{}] = -dF/dx of the vessel node loads",
+                        row + 1,
+                        col + 1
+                    ),
+                ),
+                InputMode::Pose => (
+                    body_stiffness_unit(row, col),
+                    format!(
+                        "Body stiffness K_body[{},{}] = -d(load)/d(pose), moments about the \
+                         displaced reference point",
+                        row + 1,
+                        col + 1
+                    ),
+                ),
+            };
+            push(
+                format!("K[{},{}]", row + 1, col + 1),
+                description,
+                Output,
+                unit,
+                None,
+                Binding::Stiffness { row, col },
+            );
+        }
+    }
+    if options.input_mode == InputMode::Pose {
+        for (dof, d) in LOADS.iter().enumerate() {
+            push(
+                format!("platform.{d}"),
+                format!("Mooring load on the platform, {d}, moments about the displaced reference point"),
+                Output,
+                if dof < 3 { "N" } else { "N.m" },
+                None,
+                Binding::BodyLoad { dof },
+            );
+        }
+    }
+    push(
+        "solver.iterations".into(),
+        "Outer Newton iterations of the last solve".into(),
+        Output,
+        "1",
+        None,
+        Binding::Iterations,
+    );
+    push(
+        "solver.residual".into(),
+        "Largest node force residual of the last solve, relative to the force scale".into(),
+        Output,
+        "1",
+        None,
+        Binding::Residual,
+    );
+    table
+}
+
+/// A GUID that hashes the deck text, the build options and the variable table (FNV-1a, 128
+/// bits), so an FMU whose modelDescription does not match its resources is caught at
+/// fmi2Instantiate.
+pub fn guid(deck_text: &str, options: &BuildOptions, table: &[Variable]) -> String {
+    let mut text = String::with_capacity(deck_text.len() + 64 * table.len());
+    text.push_str(deck_text);
+    text.push('\u{0}');
+    text.push_str(&options.to_text());
+    for v in table {
+        text.push_str(&format!(
+            "\u{0}{}|{}|{:?}|{}|{:?}",
+            v.name, v.value_reference, v.causality, v.unit, v.start
+        ));
+    }
+    let mut a: u64 = 0xcbf2_9ce4_8422_2325;
+    let mut b: u64 = 0x6c62_272e_07bb_0142;
+    for byte in text.bytes() {
+        a = (a ^ byte as u64).wrapping_mul(0x0000_0100_0000_01b3);
+        b = (b ^ byte as u64)
+            .wrapping_mul(0x0000_0100_0000_01b3)
+            .rotate_left(7);
+    }
+    format!(
+        "{{{:08x}-{:04x}-{:04x}-{:04x}-{:012x}}}",
+        a >> 32,
+        (a >> 16) & 0xffff,
+        a & 0xffff,
+        b >> 48,
+        b & 0xffff_ffff_ffff
+    )
+}
