@@ -423,16 +423,22 @@ impl Equilibrium {
     pub fn solve(&mut self) -> Result<Solution, SolveError> {
         // A failed solve changes neither `converged` (set only on success) nor the system, so
         // these three are all there is to put back.
-        let saved = (
-            self.positions.clone(),
-            self.lengths.clone(),
-            self.guesses.clone(),
-        );
+        // (Without outer unknowns a failed solve changes nothing at all.)
+        let has_unknowns = !self.system.unknowns.is_empty();
+        let saved = if has_unknowns {
+            (
+                self.positions.clone(),
+                self.lengths.clone(),
+                self.guesses.clone(),
+            )
+        } else {
+            (Vec::new(), Vec::new(), Vec::new())
+        };
         let mut jacobian = std::mem::replace(&mut self.jacobian, BandedMatrix::new(0, 0, 0));
         let mut spare = jacobian.clone();
         let outcome = self.newton(&mut jacobian, &mut spare);
         self.jacobian = jacobian;
-        if outcome.is_err() {
+        if outcome.is_err() && has_unknowns {
             let converged = self.converged.take();
             self.restore(WarmState {
                 positions: saved.0,
@@ -663,11 +669,13 @@ impl Equilibrium {
 
     /// Keeps the state of an accepted iterate (positions, lengths, element warm starts).
     fn accept(&mut self, x: &[f64], eval: &Evaluation) {
-        let mut positions = std::mem::take(&mut self.positions);
-        let mut lengths = std::mem::take(&mut self.lengths);
-        self.apply(x, &mut positions, &mut lengths);
-        self.positions = positions;
-        self.lengths = lengths;
+        if !x.is_empty() {
+            let mut positions = std::mem::take(&mut self.positions);
+            let mut lengths = std::mem::take(&mut self.lengths);
+            self.apply(x, &mut positions, &mut lengths);
+            self.positions = positions;
+            self.lengths = lengths;
+        }
         for (g, e) in self.guesses.iter_mut().zip(&eval.elements) {
             if e.solution.H > 0.0 {
                 *g = Some(WarmStart {
@@ -701,9 +709,21 @@ impl Equilibrium {
         x: &[f64],
         mut jacobian: Option<&mut BandedMatrix>,
     ) -> Result<Evaluation, SolveError> {
-        let mut positions = self.positions.clone();
-        let mut lengths = self.lengths.clone();
-        self.apply(x, &mut positions, &mut lengths);
+        // Without outer unknowns the state is the current one: no copies.
+        let (positions, lengths) = if x.is_empty() {
+            (
+                std::borrow::Cow::Borrowed(&self.positions[..]),
+                std::borrow::Cow::Borrowed(&self.lengths[..]),
+            )
+        } else {
+            let mut positions = self.positions.clone();
+            let mut lengths = self.lengths.clone();
+            self.apply(x, &mut positions, &mut lengths);
+            (
+                std::borrow::Cow::Owned(positions),
+                std::borrow::Cow::Owned(lengths),
+            )
+        };
         let system = &self.system;
         let mut elements = Vec::with_capacity(system.elements.len());
         let mut line_forces = vec![[0.0; 3]; system.nodes.len()];
@@ -760,7 +780,9 @@ impl Equilibrium {
                 l + h.abs() + lengths[i] + ra.iter().chain(&rf).fold(0.0f64, |m, x| m.max(x.abs()));
             rounding_floor = rounding_floor.max(16.0 * f64::EPSILON * size * k);
             if let Some(j) = jacobian.as_deref_mut() {
-                add_element_jacobian(j, &self.layout, e, i, &state, &props);
+                if !x.is_empty() {
+                    add_element_jacobian(j, &self.layout, e, i, &state, &props);
+                }
             }
             elements.push(state);
         }
