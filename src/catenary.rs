@@ -154,12 +154,13 @@ fn asinh_over(x: f64) -> f64 {
 }
 
 /// psi(x) = asinh(x) - x / sqrt(1 + x^2), by its series for small |x| where the two terms cancel.
-fn psi(x: f64) -> f64 {
+/// `asinh_x` = asinh(x), `root` = sqrt(1 + x^2), already at hand in the caller.
+fn psi(x: f64, asinh_x: f64, root: f64) -> f64 {
     if x.abs() < 1e-2 {
         let x2 = x * x;
         x * x2 * (1.0 / 3.0 - x2 * (3.0 / 10.0 - x2 * (15.0 / 56.0)))
     } else {
-        asinh(x) - x / (1.0 + x * x).sqrt()
+        asinh_x - x / root
     }
 }
 
@@ -254,12 +255,13 @@ pub fn seabed_contact(H: f64, V: f64, p: &LineProperties) -> Spans {
     let Tf = magnitude(H, V);
     let (friction, dfriction_dH, dfriction_dV) = friction_term(H, LB, p);
     let x = V / H;
+    let asinh_x = asinh(x);
     // Eq. 8a
-    let l = LB + H * asinh(x) / W + H * p.L / p.EA + friction;
+    let l = LB + H * asinh_x / W + H * p.L / p.EA + friction;
     // Eq. 8b, with sqrt(1 + (V/H)^2) - 1 = V^2 / (H (Tf + H)).
     let h = V * V / (W * (Tf + H)) + V * V / (2.0 * p.EA * W);
     let rise = -V * V / (W * Tf * (Tf + H)); // d/dH of the suspended part's height
-    let dl_dH = psi(x) / W + p.L / p.EA + dfriction_dH;
+    let dl_dH = psi(x, asinh_x, Tf / H) / W + p.L / p.EA + dfriction_dH;
     let dl_dV = rise + dfriction_dV;
     let dh_dV = V / (W * Tf) + V / (p.EA * W);
     Spans {
