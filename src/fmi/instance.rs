@@ -120,6 +120,9 @@ pub struct Instance {
     /// Parameters changed: the system must be rebuilt before the next solve.
     rebuild: bool,
     linearization: Option<Linearization>,
+    /// Line forces at each node and the platform load of the current solution, computed at
+    /// the first read after each solve.
+    loads: Option<(Vec<[f64; 3]>, [f64; 6])>,
     time: f64,
 }
 
@@ -220,6 +223,7 @@ impl Instance {
             solved: false,
             rebuild: false,
             linearization: None,
+            loads: None,
             time: 0.0,
         })
     }
@@ -309,6 +313,7 @@ impl Instance {
         self.solved = false;
         self.rebuild = false;
         self.linearization = None;
+        self.loads = None;
         self.time = 0.0;
         self.phase = Phase::Instantiated;
         Ok(Status::Ok)
@@ -477,6 +482,7 @@ impl Instance {
                 self.solution = Some(s);
                 self.solved = true;
                 self.linearization = None;
+                self.loads = None;
                 Ok(Status::Ok)
             }
             Err(e) => {
@@ -558,6 +564,23 @@ impl Instance {
         if needs_stiffness {
             self.ensure_linearized(F)?;
         }
+        let needs_loads = vrs.iter().any(|&vr| {
+            matches!(
+                self.variables[vr as usize - 1].binding,
+                Binding::VesselLoad { .. } | Binding::BodyLoad { .. }
+            )
+        });
+        if needs_loads && self.loads.is_none() {
+            let s = self.solution.as_ref().expect("checked above");
+            let system = self.equilibrium.system();
+            let forces = s.line_forces(system);
+            let body = if self.options.input_mode == InputMode::Pose {
+                body_load(s, system, &system.vessel_nodes(), self.reference_now())
+            } else {
+                [0.0; 6]
+            };
+            self.loads = Some((forces, body));
+        }
         for (&vr, slot) in vrs.iter().zip(out.iter_mut()) {
             *slot = self.value(vr as usize - 1);
         }
@@ -571,19 +594,9 @@ impl Instance {
             return self.values[index];
         }
         let s = self.solution.as_ref().expect("checked by get_real");
-        let system = self.equilibrium.system();
         match v.binding {
             Binding::VesselLoad { node, axis } => {
-                let mut f = 0.0;
-                for (e, st) in system.elements.iter().zip(&s.elements) {
-                    if e.fairlead == node {
-                        f += st.fairlead_force()[axis];
-                    }
-                    if e.anchor == node {
-                        f += st.anchor_force()[axis];
-                    }
-                }
-                f
+                self.loads.as_ref().expect("computed by get_real").0[node][axis]
             }
             Binding::Line { element, quantity } => {
                 let x = &s.elements[element].solution;
@@ -604,9 +617,7 @@ impl Instance {
                     None => l.nodes.matrix[row][col],
                 }
             }
-            Binding::BodyLoad { dof } => {
-                body_load(s, system, &system.vessel_nodes(), self.reference_now())[dof]
-            }
+            Binding::BodyLoad { dof } => self.loads.as_ref().expect("computed by get_real").1[dof],
             Binding::Iterations => s.iterations as f64,
             Binding::Residual => s.residual,
             _ => self.values[index],
@@ -787,6 +798,7 @@ impl Instance {
         self.solution = snapshot.solution.clone();
         self.solved = snapshot.solved;
         self.linearization = None;
+        self.loads = None;
         Ok(Status::Ok)
     }
 
