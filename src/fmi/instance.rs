@@ -101,6 +101,8 @@ pub struct Snapshot {
     pub solution: Option<Solution>,
     /// The solution reflects the current values.
     pub solved: bool,
+    /// Reference point and pose the solution was solved at.
+    pub solved_pose: ([f64; 3], Pose),
 }
 
 pub struct Instance {
@@ -123,6 +125,11 @@ pub struct Instance {
     /// Line forces at each node and the platform load of the current solution, computed at
     /// the first read after each solve.
     loads: Option<(Vec<[f64; 3]>, [f64; 6])>,
+    /// The pose (about the reference point) at which `solution` was solved: moments, K_body
+    /// and directional derivatives belong to it, not to inputs that could not be solved.
+    solved_pose: ([f64; 3], Pose),
+    /// The current inputs were tried and could not be solved (cleared when an input changes).
+    failed: Option<String>,
     time: f64,
 }
 
@@ -224,6 +231,8 @@ impl Instance {
             rebuild: false,
             linearization: None,
             loads: None,
+            solved_pose: ([0.0; 3], Pose::default()),
+            failed: None,
             time: 0.0,
         })
     }
@@ -314,6 +323,8 @@ impl Instance {
         self.rebuild = false;
         self.linearization = None;
         self.loads = None;
+        self.solved_pose = ([0.0; 3], Pose::default());
+        self.failed = None;
         self.time = 0.0;
         self.phase = Phase::Instantiated;
         Ok(Status::Ok)
@@ -375,6 +386,7 @@ impl Instance {
             if self.values[index] != value {
                 self.values[index] = value;
                 self.solved = false;
+                self.failed = None;
                 if self.variables[index].causality == Causality::Parameter {
                     self.rebuild = true;
                 }
@@ -457,9 +469,9 @@ impl Instance {
         (reference, pose)
     }
 
-    /// The current position of the reference point (moments are about it).
+    /// The position of the reference point at the solved pose (moments are about it).
     fn reference_now(&self) -> [f64; 3] {
-        let (reference, pose) = self.pose();
+        let (reference, pose) = self.solved_pose;
         [0, 1, 2].map(|i| reference[i] + pose.translation[i])
     }
 
@@ -468,6 +480,16 @@ impl Instance {
     fn ensure_solved(&mut self, function: &str) -> Result<Status, Failure> {
         if self.solved {
             return Ok(Status::Ok);
+        }
+        if let Some(reason) = &self.failed {
+            // Already tried at these inputs: say so again, without solving again.
+            return Err(Failure {
+                status: Status::Discard,
+                message: format!(
+                    "{function}: the outputs are the last good solution's; the current inputs \
+                     could not be solved ({reason})"
+                ),
+            });
         }
         if self.rebuild {
             self.rebuild_system()?;
@@ -483,9 +505,21 @@ impl Instance {
                 self.solved = true;
                 self.linearization = None;
                 self.loads = None;
+                self.solved_pose = self.pose();
                 Ok(Status::Ok)
             }
             Err(e) => {
+                if let Some(good) = &self.solution {
+                    self.failed = Some(e.to_string());
+                    // Put the vessel back where the kept solution has it, so the equilibrium
+                    // (its warm start, the stiffness) is that solution's.
+                    for node in self.equilibrium.system().vessel_nodes() {
+                        let p = good.positions[node];
+                        self.equilibrium
+                            .set_position(node, p)
+                            .map_err(|e| Failure::error(format!("{function}: {e}")))?;
+                    }
+                }
                 let kept = if self.solution.is_some() {
                     "; the last good solution is kept"
                 } else {
@@ -715,7 +749,7 @@ impl Instance {
         let vessels = &l.nodes.nodes;
         let slot = |node: usize| vessels.iter().position(|&v| v == node).expect("vessel");
         let solution = self.solution.as_ref().expect("solved");
-        let (_, pose) = self.pose();
+        let (_, pose) = self.solved_pose;
         let now = self.reference_now();
         // dF_k/dx_j = -K_kj; the rows of an unknown as a function of the 3n node coordinates.
         let node_row = |k: usize, axis: usize| -> Vec<f64> {
@@ -772,6 +806,7 @@ impl Instance {
             warm: self.equilibrium.warm_state(),
             solution: self.solution.clone(),
             solved: self.solved,
+            solved_pose: self.solved_pose,
         }
     }
 
@@ -797,6 +832,8 @@ impl Instance {
         self.time = snapshot.time;
         self.solution = snapshot.solution.clone();
         self.solved = snapshot.solved;
+        self.solved_pose = snapshot.solved_pose;
+        self.failed = None;
         self.linearization = None;
         self.loads = None;
         Ok(Status::Ok)

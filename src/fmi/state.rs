@@ -6,9 +6,10 @@ use super::instance::{Instance, Snapshot};
 use crate::catenary::Regime;
 use crate::element::ElementSolution;
 use crate::equilibrium::{ElementState, Solution, WarmStart, WarmState};
+use crate::vessel::Pose;
 
 const MAGIC: &[u8; 4] = b"MSQS";
-const VERSION: u32 = 1;
+const VERSION: u32 = 2;
 
 struct Writer(Vec<u8>);
 
@@ -145,6 +146,10 @@ pub fn serialize(s: &Snapshot) -> Vec<u8> {
     w.u8(Instance::phase_code(s.phase));
     w.f64(s.time);
     w.u8(s.solved as u8);
+    let (reference, pose) = &s.solved_pose;
+    w.point(reference);
+    w.point(&pose.translation);
+    w.point(&pose.rotation);
     w.u64(s.values.len() as u64);
     s.values.iter().for_each(|&x| w.f64(x));
     let warm = &s.warm;
@@ -214,6 +219,11 @@ pub fn deserialize(bytes: &[u8]) -> Result<Snapshot, String> {
         Instance::phase_from_code(code).ok_or_else(|| format!("unknown phase code {code}"))?;
     let time = r.f64()?;
     let solved = r.u8()? != 0;
+    let reference = r.point()?;
+    let pose = Pose {
+        translation: r.point()?,
+        rotation: r.point()?,
+    };
     let n = r.len(8)?;
     let values = (0..n).map(|_| r.f64()).collect::<Result<Vec<_>, _>>()?;
     let positions = read_points(&mut r)?;
@@ -264,5 +274,6 @@ pub fn deserialize(bytes: &[u8]) -> Result<Snapshot, String> {
         },
         solution,
         solved,
+        solved_pose: (reference, pose),
     })
 }
