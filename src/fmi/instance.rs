@@ -105,8 +105,48 @@ pub struct Snapshot {
     pub solved_pose: ([f64; 3], Pose),
 }
 
+/// Where the inputs sit among the variables (fixed by the variable table).
+struct InputIndex {
+    /// The Vessel nodes, in deck order.
+    vessel_nodes: Vec<usize>,
+    /// Per Vessel node, the variable indices of its x, y, z inputs (nodes mode).
+    node_inputs: Vec<[usize; 3]>,
+    /// Variable indices of the pose inputs x, y, z, roll, pitch, yaw (pose mode).
+    pose: [Option<usize>; 6],
+    /// Variable indices of the reference point parameters (pose mode).
+    reference: [Option<usize>; 3],
+}
+
+impl InputIndex {
+    fn new(system: &System, variables: &[Variable]) -> InputIndex {
+        let vessel_nodes = system.vessel_nodes();
+        let mut node_inputs = vec![[0; 3]; vessel_nodes.len()];
+        let mut pose = [None; 6];
+        let mut reference = [None; 3];
+        for (i, v) in variables.iter().enumerate() {
+            match v.binding {
+                Binding::VesselPosition { node, axis } => {
+                    if let Some(k) = vessel_nodes.iter().position(|&n| n == node) {
+                        node_inputs[k][axis] = i;
+                    }
+                }
+                Binding::Pose { dof } => pose[dof] = Some(i),
+                Binding::Reference { axis } => reference[axis] = Some(i),
+                _ => {}
+            }
+        }
+        InputIndex {
+            vessel_nodes,
+            node_inputs,
+            pose,
+            reference,
+        }
+    }
+}
+
 pub struct Instance {
     name: String,
+    index: InputIndex,
     logger: Logger,
     logging_on: bool,
     phase: Phase,
@@ -217,6 +257,7 @@ impl Instance {
         }
         let values = variables.iter().map(|v| v.start.unwrap_or(0.0)).collect();
         Ok(Instance {
+            index: InputIndex::new(&system, &variables),
             name: name.to_string(),
             logger,
             logging_on,
@@ -421,33 +462,33 @@ impl Instance {
     /// Vessel node positions from the inputs.
     fn vessel_positions(&self) -> Vec<(usize, [f64; 3])> {
         let system = self.equilibrium.system();
+        let index = &self.index;
         match self.options.input_mode {
-            InputMode::Nodes => {
-                let mut out: Vec<(usize, [f64; 3])> = Vec::new();
-                for (v, &value) in self.variables.iter().zip(&self.values) {
-                    if let Binding::VesselPosition { node, axis } = v.binding {
-                        match out.iter_mut().find(|(n, _)| *n == node) {
-                            Some((_, p)) => p[axis] = value,
-                            None => {
-                                let mut p = system.nodes[node].position;
-                                p[axis] = value;
-                                out.push((node, p));
-                            }
-                        }
-                    }
-                }
-                out
-            }
+            InputMode::Nodes => index
+                .vessel_nodes
+                .iter()
+                .zip(&index.node_inputs)
+                .map(|(&v, inputs)| (v, inputs.map(|i| self.values[i])))
+                .collect(),
             InputMode::Pose => {
                 let (reference, pose) = self.pose();
-                system
-                    .vessel_nodes()
-                    .into_iter()
-                    .map(|v| {
+                let r = pose.rotation_matrix();
+                index
+                    .vessel_nodes
+                    .iter()
+                    .map(|&v| {
                         let p = system.nodes[v].position;
                         let arm = [0, 1, 2].map(|i| p[i] - reference[i]);
-                        let q = pose.apply(arm);
-                        (v, [0, 1, 2].map(|i| reference[i] + q[i]))
+                        (
+                            v,
+                            [0, 1, 2].map(|i| {
+                                reference[i]
+                                    + pose.translation[i]
+                                    + r[i][0] * arm[0]
+                                    + r[i][1] * arm[1]
+                                    + r[i][2] * arm[2]
+                            }),
+                        )
                     })
                     .collect()
             }
@@ -456,17 +497,15 @@ impl Instance {
 
     /// The reference point (at zero pose) and the pose of the reference point.
     fn pose(&self) -> ([f64; 3], Pose) {
-        let mut reference = [0.0; 3];
-        let mut pose = Pose::default();
-        for (v, &value) in self.variables.iter().zip(&self.values) {
-            match v.binding {
-                Binding::Reference { axis } => reference[axis] = value,
-                Binding::Pose { dof } if dof < 3 => pose.translation[dof] = value,
-                Binding::Pose { dof } => pose.rotation[dof - 3] = value,
-                _ => {}
-            }
-        }
-        (reference, pose)
+        let index = &self.index;
+        let value = |i: Option<usize>| i.map_or(0.0, |i| self.values[i]);
+        (
+            index.reference.map(value),
+            Pose {
+                translation: [index.pose[0], index.pose[1], index.pose[2]].map(value),
+                rotation: [index.pose[3], index.pose[4], index.pose[5]].map(value),
+            },
+        )
     }
 
     /// The position of the reference point at the solved pose (moments are about it).
@@ -609,7 +648,7 @@ impl Instance {
             let system = self.equilibrium.system();
             let forces = s.line_forces(system);
             let body = if self.options.input_mode == InputMode::Pose {
-                body_load(s, system, &system.vessel_nodes(), self.reference_now())
+                body_load(s, system, &self.index.vessel_nodes, self.reference_now())
             } else {
                 [0.0; 6]
             };
