@@ -10,6 +10,9 @@
 //! solve. Run with `cargo bench --bench element`; command-line arguments are ignored.
 #![allow(non_snake_case)]
 
+#[path = "common/mod.rs"]
+mod common;
+use common::machine;
 use msqs::catenary::LineProperties;
 use msqs::element::{solve, ElementOptions};
 use serde_json::Value;
@@ -180,30 +183,6 @@ fn time_all(sets: &[Vec<&Case>]) -> Vec<(Timing, Timing)> {
         .into_iter()
         .map(|(c, w)| (summarise(c), summarise(w)))
         .collect()
-}
-
-fn machine() -> (String, String) {
-    let model = std::fs::read_to_string("/proc/cpuinfo")
-        .ok()
-        .and_then(|s| {
-            s.lines()
-                .find(|l| l.starts_with("model name"))
-                .and_then(|l| l.split_once(':'))
-                .map(|(_, v)| v.trim().to_string())
-        })
-        .unwrap_or_else(|| "unknown".to_string());
-    let nproc = std::process::Command::new("nproc")
-        .output()
-        .ok()
-        .filter(|o| o.status.success())
-        .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
-        .or_else(|| {
-            std::thread::available_parallelism()
-                .ok()
-                .map(|n| n.to_string())
-        })
-        .unwrap_or_else(|| "unknown".to_string());
-    (model, nproc)
 }
 
 fn row(name: &str, cases: &[&Case], cold: &Timing, warm: &Timing) -> String {

@@ -6,6 +6,9 @@
 //! `cargo bench --bench stiffness`.
 #![allow(non_snake_case)]
 
+#[path = "common/mod.rs"]
+mod common;
+use common::machine;
 use msqs::deck;
 use msqs::equilibrium::Equilibrium;
 use msqs::model::{EnvironmentSettings, System};
@@ -51,19 +54,9 @@ fn load(name: &str, env: EnvironmentSettings) -> System {
 }
 
 fn main() {
-    let cpu = std::fs::read_to_string("/proc/cpuinfo")
-        .ok()
-        .and_then(|s| {
-            s.lines()
-                .find(|l| l.starts_with("model name"))
-                .map(|l| l.split(':').nth(1).unwrap_or("").trim().to_string())
-        })
-        .unwrap_or_else(|| "unknown CPU".to_string());
+    let (cpu, cores) = machine();
     println!("command: `cargo bench --bench stiffness`");
-    println!(
-        "machine: {cpu}, {} cores",
-        std::thread::available_parallelism().map_or(0, |n| n.get())
-    );
+    println!("machine: {cpu}, {cores} cores");
     println!("method: median (min) over {BATCHES} batches of ~2 ms; ns per call");
     println!();
     println!("| scene | vessel nodes | unknowns | warm solve [ns] | K_nodes [ns] | K_body (incl. K_nodes) [ns] |");

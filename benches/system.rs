@@ -14,6 +14,9 @@
 //! `cargo bench --bench system`; command-line arguments are ignored.
 #![allow(non_snake_case)]
 
+#[path = "common/mod.rs"]
+mod common;
+use common::machine;
 use msqs::deck;
 use msqs::equilibrium::{Equilibrium, Solution};
 use msqs::model::{EnvironmentSettings, System};
@@ -269,30 +272,6 @@ fn time_warm(case: &Case) -> (Timing, usize, usize) {
         samples.push(t.elapsed().as_secs_f64() * 1e6 / solves as f64);
     }
     (summarise(samples), away, back)
-}
-
-fn machine() -> (String, String) {
-    let model = std::fs::read_to_string("/proc/cpuinfo")
-        .ok()
-        .and_then(|s| {
-            s.lines()
-                .find(|l| l.starts_with("model name"))
-                .and_then(|l| l.split_once(':'))
-                .map(|(_, v)| v.trim().to_string())
-        })
-        .unwrap_or_else(|| "unknown".to_string());
-    let nproc = std::process::Command::new("nproc")
-        .output()
-        .ok()
-        .filter(|o| o.status.success())
-        .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
-        .or_else(|| {
-            std::thread::available_parallelism()
-                .ok()
-                .map(|n| n.to_string())
-        })
-        .unwrap_or_else(|| "unknown".to_string());
-    (model, nproc)
 }
 
 fn main() {
