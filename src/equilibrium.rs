@@ -362,6 +362,8 @@ pub struct Equilibrium {
     converged: Option<(Vec<[f64; 3]>, Vec<ElementState>)>,
     /// The outer Jacobian at the last evaluated state (factored on demand).
     pub(crate) jacobian: BandedMatrix,
+    /// Two more matrices of the same shape for trial states, kept to avoid reallocating.
+    scratch: [BandedMatrix; 2],
     element_options: ElementOptions,
 }
 
@@ -371,6 +373,7 @@ impl Equilibrium {
         let layout = Layout::new(&system);
         let n = system.unknowns.len();
         let jacobian = BandedMatrix::new(n, layout.lower, layout.upper);
+        let scratch = [jacobian.clone(), jacobian.clone()];
         Equilibrium {
             positions: system.nodes.iter().map(|n| n.position).collect(),
             lengths: system.elements.iter().map(|e| e.properties.L).collect(),
@@ -378,6 +381,7 @@ impl Equilibrium {
             converged: None,
             layout,
             jacobian,
+            scratch,
             system,
             element_options: ElementOptions::default(),
         }
@@ -434,10 +438,15 @@ impl Equilibrium {
         } else {
             (Vec::new(), Vec::new(), Vec::new())
         };
-        let mut jacobian = std::mem::replace(&mut self.jacobian, BandedMatrix::new(0, 0, 0));
-        let mut spare = jacobian.clone();
-        let outcome = self.newton(&mut jacobian, &mut spare);
+        // The predictor factors the converged state's Jacobian in place: before it moves out.
+        let x = self.unknown_values();
+        let predicted = self.predict(&x);
+        let empty = || BandedMatrix::new(0, 0, 0);
+        let mut jacobian = std::mem::replace(&mut self.jacobian, empty());
+        let mut scratch = std::mem::replace(&mut self.scratch, [empty(), empty()]);
+        let outcome = self.newton(x, predicted, &mut jacobian, &mut scratch);
         self.jacobian = jacobian;
+        self.scratch = scratch;
         if outcome.is_err() && has_unknowns {
             let converged = self.converged.take();
             self.restore(WarmState {
@@ -482,26 +491,40 @@ impl Equilibrium {
 
     fn newton(
         &mut self,
+        mut x: Vec<f64>,
+        predicted: Option<Vec<f64>>,
         jacobian: &mut BandedMatrix,
-        spare: &mut BandedMatrix,
+        scratch: &mut [BandedMatrix; 2],
     ) -> Result<Solution, SolveError> {
         let settings = self.system.settings;
         let n = self.system.unknowns.len();
-        let mut x = self.unknown_values();
-        let predicted = self.predict(&x);
+        let [spare, third] = scratch;
+        let mut iterations = 0;
+        let mut step = vec![0.0; n];
+        let mut trial_step = vec![0.0; n];
+        // After a vessel move: from the prediction, try one chord step with the converged
+        // state's factorisation (made by the predictor) before factoring anew.
         let mut eval = match predicted {
-            Some(p) => match self.evaluate(&p, Some(jacobian)) {
+            Some(p) => match self.evaluate(&p, Some(spare)) {
                 Ok(e) => {
                     x = p;
-                    e
+                    match self.chord_step(&x, &e, jacobian, third, &mut step, &mut trial_step) {
+                        Some((next, t)) => {
+                            x = next;
+                            iterations = 1;
+                            std::mem::swap(jacobian, third);
+                            t
+                        }
+                        None => {
+                            std::mem::swap(jacobian, spare);
+                            e
+                        }
+                    }
                 }
                 Err(_) => self.evaluate(&x, Some(jacobian))?,
             },
             None => self.evaluate(&x, Some(jacobian))?,
         };
-        let mut iterations = 0;
-        let mut step = vec![0.0; n];
-        let mut trial_step = vec![0.0; n];
         let outcome = loop {
             let (residual, worst) = self.residual_norm(&eval);
             if residual
@@ -582,6 +605,45 @@ impl Equilibrium {
             self.accept(&x, &eval);
         };
         outcome
+    }
+
+    /// One simplified-Newton step from `x` with `factored` (the previous converged state's
+    /// factorisation), accepted only if it passes the natural monotonicity test at full
+    /// length; the trial's Jacobian goes into `into`. `None`: not accepted (or not possible).
+    fn chord_step(
+        &self,
+        x: &[f64],
+        eval: &Evaluation,
+        factored: &BandedMatrix,
+        into: &mut BandedMatrix,
+        step: &mut [f64],
+        trial_step: &mut [f64],
+    ) -> Option<(Vec<f64>, Evaluation)> {
+        if !factored.is_factored() || x.is_empty() {
+            return None;
+        }
+        for (s, r) in step.iter_mut().zip(&eval.residual) {
+            *s = -r;
+        }
+        factored.solve(step).ok()?;
+        if self
+            .layout
+            .column_unknown
+            .iter()
+            .enumerate()
+            .any(|(c, u)| matches!(u, Unknown::Length { .. }) && step[c] < -0.9 * x[c])
+        {
+            return None;
+        }
+        let trial: Vec<f64> = x.iter().zip(step.iter()).map(|(a, d)| a + d).collect();
+        let t = self.evaluate(&trial, Some(into)).ok()?;
+        for (s, r) in trial_step.iter_mut().zip(&t.residual) {
+            *s = -r;
+        }
+        factored.solve(trial_step).ok()?;
+        let floor = t.rounding_floor / t.force_scale;
+        let converged = self.residual_norm(&t).0 <= self.system.settings.tolerance.max(floor);
+        (converged || norm(trial_step) <= 0.5 * norm(step)).then_some((trial, t))
     }
 
     /// The first-order predictor: after fixed nodes (vessel nodes) moved by dx since the last
