@@ -464,8 +464,10 @@ fn fig8_warm_start_returns_the_cold_answer() {
     let surged = eq.solve().expect("surged solve");
     place_vessel(&mut eq, &translation([0.0; 3]));
     let back = eq.solve().expect("solve back");
+    // The first-order predictor (and its chord step) makes a 0.1 m move a one- or
+    // two-iteration re-solve; without it this takes 4-6.
     assert!(
-        surged.iterations < cold.iterations && back.iterations < cold.iterations,
+        surged.iterations <= 2 && back.iterations <= 2,
         "iterations: cold {}, surged {}, back {}",
         cold.iterations,
         surged.iterations,
