@@ -24,4 +24,5 @@ pub mod equilibrium;
 pub mod fmi;
 pub mod model;
 pub mod stiffness;
+pub mod stress;
 pub mod vessel;

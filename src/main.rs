@@ -31,6 +31,8 @@ enum Command {
     Solve(cli::solve::SolveArgs),
     /// Read a deck and report its unknowns and equations without solving.
     Check(cli::solve::CheckArgs),
+    /// Seeded random scenes in families, each solved and checked independently of the solver.
+    Stress(cli::stress::StressArgs),
 }
 
 fn main() -> ExitCode {
@@ -39,6 +41,7 @@ fn main() -> ExitCode {
         Command::Element(args) => cli::element::run(&args),
         Command::Solve(args) => cli::solve::run(&args),
         Command::Check(args) => cli::solve::check(&args),
+        Command::Stress(args) => cli::stress::run(&args),
     };
     match result {
         Ok(code) => code,

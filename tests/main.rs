@@ -3,5 +3,6 @@ mod cli;
 mod element_properties;
 mod element_reference;
 mod stiffness;
+mod stress;
 mod system_properties;
 mod system_reference;

@@ -2,3 +2,4 @@
 pub mod element;
 pub mod plot;
 pub mod solve;
+pub mod stress;

@@ -1,0 +1,174 @@
+//! `msqs stress --seed S --count N`: seeded random scenes, solved and checked independently.
+
+use std::process::ExitCode;
+use std::time::Instant;
+
+use clap::Args;
+use msqs::stress::{self, Outcome, SceneResult};
+use serde_json::json;
+
+#[derive(Args)]
+pub struct StressArgs {
+    /// Seed of the run; with a scene's index it rebuilds the scene exactly.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Number of scenes (scene i belongs to family i mod 12).
+    #[arg(long, default_value_t = 1000)]
+    count: usize,
+    /// Re-run only scene INDEX of the run, verbosely.
+    #[arg(long, value_name = "INDEX")]
+    only: Option<usize>,
+    /// Print JSON instead of tables.
+    #[arg(long)]
+    json: bool,
+}
+
+fn outcome_json(r: &SceneResult) -> serde_json::Value {
+    let (status, reason) = match &r.outcome {
+        Outcome::Verified => ("verified", None),
+        Outcome::Rejected(m) => ("rejected", Some(m.clone())),
+        Outcome::Failed(m) => ("failed", Some(m.clone())),
+    };
+    json!({
+        "index": r.index,
+        "family": r.family.name(),
+        "status": status,
+        "reason": reason,
+        "scene": r.description,
+        "span_residual": r.span_residual,
+        "force_residual": r.force_residual,
+        "solve_time_s": r.solve_time,
+    })
+}
+
+pub fn run(args: &StressArgs) -> Result<ExitCode, String> {
+    if let Some(index) = args.only {
+        let scene = stress::generate(args.seed, index);
+        let r = stress::run_scene(&scene);
+        if args.json {
+            let mut v = outcome_json(&r);
+            v["log"] = json!(r.log);
+            println!(
+                "{}",
+                serde_json::to_string_pretty(&v).map_err(|e| e.to_string())?
+            );
+        } else {
+            println!("scene {index} (seed {}): {}", args.seed, r.description);
+            for line in &r.log {
+                println!("  {line}");
+            }
+            match &r.outcome {
+                Outcome::Verified => println!("verified"),
+                Outcome::Rejected(m) => println!("rejected: {m}"),
+                Outcome::Failed(m) => println!("FAILED: {m}"),
+            }
+        }
+        let failed = matches!(r.outcome, Outcome::Failed(_));
+        return Ok(ExitCode::from(u8::from(failed)));
+    }
+    let t0 = Instant::now();
+    let results = stress::run(args.seed, args.count);
+    let wall = t0.elapsed().as_secs_f64();
+    let summary = stress::summarise(&results);
+    let failures: Vec<&SceneResult> = results
+        .iter()
+        .filter(|r| matches!(r.outcome, Outcome::Failed(_)))
+        .collect();
+    let failed = failures.len();
+    if args.json {
+        let rows: Vec<_> = summary
+            .iter()
+            .map(|s| {
+                json!({
+                    "family": s.family.name(),
+                    "count": s.count,
+                    "verified": s.verified,
+                    "rejected": s.rejected,
+                    "failed": s.failed,
+                    "median_span_residual": s.median_span_residual,
+                    "max_span_residual": s.max_span_residual,
+                    "median_force_residual": s.median_force_residual,
+                    "max_force_residual": s.max_force_residual,
+                    "median_solve_time_s": s.median_solve_time,
+                })
+            })
+            .collect();
+        let v = json!({
+            "seed": args.seed,
+            "count": args.count,
+            "wall_time_s": wall,
+            "span_tolerance": stress::SPAN_TOLERANCE,
+            "force_tolerance": stress::FORCE_TOLERANCE,
+            "families": rows,
+            "failures": failures.iter().map(|r| outcome_json(r)).collect::<Vec<_>>(),
+        });
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&v).map_err(|e| e.to_string())?
+        );
+    } else {
+        println!(
+            "msqs stress --seed {} --count {}: checks span residual <= {:e} of L, force \
+             residual <= {:e} of the force scale",
+            args.seed,
+            args.count,
+            stress::SPAN_TOLERANCE,
+            stress::FORCE_TOLERANCE
+        );
+        println!(
+            "{:<14} {:>6} {:>8} {:>8} {:>6} {:>11} {:>11} {:>11} {:>11} {:>11}",
+            "family",
+            "count",
+            "verified",
+            "rejected",
+            "failed",
+            "med span",
+            "max span",
+            "med force",
+            "max force",
+            "med solve"
+        );
+        let (mut n, mut v, mut rj) = (0, 0, 0);
+        for s in &summary {
+            n += s.count;
+            v += s.verified;
+            rj += s.rejected;
+            println!(
+                "{:<14} {:>6} {:>8} {:>8} {:>6} {:>11.3e} {:>11.3e} {:>11.3e} {:>11.3e} {:>9.2} us",
+                s.family.name(),
+                s.count,
+                s.verified,
+                s.rejected,
+                s.failed,
+                s.median_span_residual,
+                s.max_span_residual,
+                s.median_force_residual,
+                s.max_force_residual,
+                s.median_solve_time * 1e6
+            );
+        }
+        println!("{:<14} {:>6} {:>8} {:>8} {:>6}", "total", n, v, rj, failed);
+        println!("wall time {wall:.2} s");
+        for r in results
+            .iter()
+            .filter(|r| matches!(r.outcome, Outcome::Rejected(_)))
+            .take(5)
+        {
+            if let Outcome::Rejected(m) = &r.outcome {
+                println!(
+                    "rejected (example) --seed {} --only {}: {m}",
+                    args.seed, r.index
+                );
+            }
+        }
+        for r in &failures {
+            if let Outcome::Failed(m) = &r.outcome {
+                println!(
+                    "FAILED --seed {} --only {}: {} :: {m}",
+                    args.seed, r.index, r.description
+                );
+            }
+        }
+    }
+    Ok(ExitCode::from(u8::from(failed > 0)))
+}
