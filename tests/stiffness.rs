@@ -249,16 +249,21 @@ fn vertical_tendons_stiffness_equals_central_differences() {
     check("tendons at 3 m surge", &s, surge(3.0));
 }
 
-#[test]
-fn oc3_body_stiffness_matches_moorpy_at_zero_offset() {
-    // MoorPy drops seabed friction: set the deck's CB = 0.001 to 0 (reference/openfast.md).
+/// OC3 as MoorPy has it: MoorPy drops seabed friction, so the deck's CB = 0.001 becomes 0
+/// (reference/openfast.md).
+fn oc3_without_friction() -> System {
     let text = deck_text("OC3Hywind_MAP.dat").replace("0.001   1.0E8", "0.0     1.0E8");
     assert_ne!(
         text,
         deck_text("OC3Hywind_MAP.dat"),
         "the CB column was found"
     );
-    let s = system(&text, openfast_env(320.0));
+    system(&text, openfast_env(320.0))
+}
+
+#[test]
+fn oc3_body_stiffness_matches_moorpy_at_zero_offset() {
+    let s = oc3_without_friction();
     let (_, K, _) = analytic(&s, &surge(0.0));
     let expect = [
         ((0, 0), 41_181.2),
@@ -301,8 +306,7 @@ fn oc3_body_stiffness_matches_moorpy_at_zero_offset() {
 fn oc3_body_stiffness_matches_moorpy_at_20_m_surge() {
     // Away from equilibrium K is not symmetric (reference/openfast.md, same conventions as
     // MoorPy: moments about the displaced reference point, small rotations about global axes).
-    let text = deck_text("OC3Hywind_MAP.dat").replace("0.001   1.0E8", "0.0     1.0E8");
-    let s = system(&text, openfast_env(320.0));
+    let s = oc3_without_friction();
     let (_, K, _) = analytic(&s, &surge(20.0));
     for ((i, j), want) in [
         ((0, 0), 37_842.0),
