@@ -313,16 +313,6 @@ fn invert(m: [[f64; 2]; 2]) -> Option<[[f64; 2]; 2]> {
     Some([[m[1][1] * r, -m[0][1] * r], [-m[1][0] * r, m[0][0] * r]])
 }
 
-/// The largest Newton correction (relative to the forces) that is applied and accepted for
-/// tolerance `tol`: 1e-3 sqrt(tol). Newton converges quadratically, so the error left after
-/// applying a correction d is about (omega / 2) d^2, omega the relative Lipschitz constant
-/// of the flexibility (O(1) for Eqs. 3 and 8: |d ln J / d ln H| <= 3); d <= 1e-3 sqrt(tol)
-/// leaves an error of 1e-6 omega tol, far below tol. The stiffness returned is the one at
-/// the last iterate, off by about omega d (3e-8 relative at the default tol = 1e-9).
-fn quadratic_acceptance(tol: f64) -> f64 {
-    1e-3 * tol.sqrt()
-}
-
 /// Damped Newton on (H, V): each step solves the flexibility system, keeps H > 0 (and V > 0
 /// when the line can rest on the seabed), and backtracks until the span error shrinks.
 fn newton(
@@ -358,7 +348,7 @@ fn newton(
         // errors; an ill-conditioned line (stiff and nearly straight) cannot be defined better.
         let kmax = K.iter().flatten().fold(0.0f64, |m, k| m.max(k.abs()));
         let noise = rounding_floor * kmax / force_scale;
-        if residual <= options.tolerance.max(noise).max(quadratic_acceptance(options.tolerance)) {
+        if residual <= options.tolerance.max(noise) {
             let (H1, V1) = (H + dH, V + dV);
             let (H, V) = if H1 > 0.0 { (H1, V1) } else { (H, V) };
             return representable(finish(H, V, p, K, iteration, residual));
@@ -729,7 +719,9 @@ mod tests {
             max_iterations: 1,
             ..o
         };
-        let e = solve(90.0, 50.0, &p, None, &one_iteration).unwrap_err();
+        // (A slack line: its first guess is not within tolerance. A taut one such as (90, 50)
+        // is: the elastic-bar guess is exact to 1e-8 there and one iteration suffices.)
+        let e = solve(90.0, 20.0, &p, None, &one_iteration).unwrap_err();
         assert!(matches!(e, ElementError::NoConvergence { .. }));
         assert!(e
             .to_string()

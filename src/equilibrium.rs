@@ -365,6 +365,8 @@ pub struct Equilibrium {
     /// Two more matrices of the same shape for trial states, kept to avoid reallocating.
     scratch: [BandedMatrix; 2],
     element_options: ElementOptions,
+    /// Whether a warm solve starts from the first-order predictor (default: yes).
+    predictor: bool,
 }
 
 impl Equilibrium {
@@ -384,7 +386,19 @@ impl Equilibrium {
             scratch,
             system,
             element_options: ElementOptions::default(),
+            predictor: true,
         }
+    }
+
+    /// The settings of every element solve (default: [`ElementOptions::default`]).
+    pub fn set_element_options(&mut self, options: ElementOptions) {
+        self.element_options = options;
+    }
+
+    /// Switches the first-order predictor of warm solves on or off (on by default; off only
+    /// to measure what it saves: each warm solve then starts from the last converged state).
+    pub fn set_predictor(&mut self, on: bool) {
+        self.predictor = on;
     }
 
     /// The system being solved.
@@ -440,7 +454,11 @@ impl Equilibrium {
         };
         // The predictor factors the converged state's Jacobian in place: before it moves out.
         let x = self.unknown_values();
-        let predicted = self.predict(&x);
+        let predicted = if self.predictor {
+            self.predict(&x)
+        } else {
+            None
+        };
         let empty = || BandedMatrix::new(0, 0, 0);
         let mut jacobian = std::mem::replace(&mut self.jacobian, empty());
         let mut scratch = std::mem::replace(&mut self.scratch, [empty(), empty()]);

@@ -33,6 +33,9 @@ enum Command {
     Check(cli::solve::CheckArgs),
     /// Seeded random scenes in families, each solved and checked independently of the solver.
     Stress(cli::stress::StressArgs),
+    /// Run time against error for the benchmark scenes and tolerances, and what the FMU
+    /// skips, measured: a markdown report (`--write docs`: docs/benchmarks.md and .svg).
+    Bench(cli::bench::BenchArgs),
 }
 
 fn main() -> ExitCode {
@@ -42,6 +45,7 @@ fn main() -> ExitCode {
         Command::Solve(args) => cli::solve::run(&args),
         Command::Check(args) => cli::solve::check(&args),
         Command::Stress(args) => cli::stress::run(&args),
+        Command::Bench(args) => cli::bench::run(&args),
     };
     match result {
         Ok(code) => code,

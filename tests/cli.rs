@@ -236,3 +236,47 @@ fn bad_decks_are_errors_with_their_reason() {
     assert_eq!(code, 2);
     assert!(err.contains("cannot read"), "{err}");
 }
+
+#[test]
+fn bench_quick_writes_a_report_and_a_plot() {
+    let dir = std::env::temp_dir().join(format!("msqs-bench-test-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let (code, out, err) = msqs(&["bench", "--quick", "--write", dir.to_str().unwrap()]);
+    assert_eq!(code, 0, "{out}{err}");
+    assert!(err.contains("wrote"), "says what it wrote: {err}");
+    let md = std::fs::read_to_string(dir.join("benchmarks.md")).expect("benchmarks.md");
+    // It names the command that made it, the machine, and every quick scene and tolerance.
+    assert!(md.contains("bench --quick --write"), "{md}");
+    assert!(md.contains("- machine: "), "{md}");
+    for scene in ["OC3 Hywind", "Fig. 4", "Fig. 8", "chain N = 10"] {
+        assert!(md.contains(&format!("### {scene} (")), "{scene} missing");
+    }
+    for tol in [
+        "| 1e-4 |",
+        "| 1e-8 |",
+        "| 1e-12 |",
+        "| default (1e-10 / 1e-9) |",
+    ] {
+        assert!(md.contains(tol), "{tol} missing");
+    }
+    // Every headline row has a measured time and error (no NaN, no inf).
+    assert!(!md.contains("NaN") && !md.contains("| inf"), "{md}");
+    let svg = std::fs::read_to_string(dir.join("benchmarks.svg")).expect("benchmarks.svg");
+    assert!(svg.starts_with("<svg") && svg.matches("<polyline").count() >= 8);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn bench_decks_are_solvable_decks() {
+    let dir = std::env::temp_dir().join(format!("msqs-bench-decks-{}", std::process::id()));
+    let (code, _, err) = msqs(&["bench", "--decks", dir.to_str().unwrap()]);
+    assert_eq!(code, 0, "{err}");
+    for deck in ["spread12.map", "chain10.map"] {
+        let path = dir.join(deck);
+        let (code, out, err) = msqs(&["solve", path.to_str().unwrap(), "--json"]);
+        assert_eq!(code, 0, "{deck}: {err}");
+        let v: Value = serde_json::from_str(&out).unwrap();
+        assert!(v["elements"].as_array().is_some_and(|e| !e.is_empty()));
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -1,4 +1,5 @@
 //! The subcommands of the `msqs` binary.
+pub mod bench;
 pub mod element;
 pub mod plot;
 pub mod solve;

@@ -155,6 +155,8 @@ pub struct Instance {
     variables: Vec<Variable>,
     values: Vec<f64>,
     equilibrium: Equilibrium,
+    /// Whether warm solves use the first-order predictor (see [`Instance::set_predictor`]).
+    predictor: bool,
     /// The last good solution.
     solution: Option<Solution>,
     /// `solution` reflects the current inputs and parameters.
@@ -267,6 +269,7 @@ impl Instance {
             variables,
             values,
             equilibrium: Equilibrium::new(system),
+            predictor: true,
             solution: None,
             solved: false,
             rebuild: false,
@@ -276,6 +279,14 @@ impl Instance {
             failed: None,
             time: 0.0,
         })
+    }
+
+    /// Switches the first-order predictor of the warm re-solves (on by default). Not an FMI
+    /// variable: `msqs bench` turns it off to measure what it saves.
+    #[doc(hidden)]
+    pub fn set_predictor(&mut self, on: bool) {
+        self.predictor = on;
+        self.equilibrium.set_predictor(on);
     }
 
     /// The instance name given at fmi2Instantiate.
@@ -359,6 +370,7 @@ impl Instance {
             .map(|v| v.start.unwrap_or(0.0))
             .collect();
         self.equilibrium = Equilibrium::new(system);
+        self.equilibrium.set_predictor(self.predictor);
         self.solution = None;
         self.solved = false;
         self.rebuild = false;
@@ -455,6 +467,7 @@ impl Instance {
             system.elements[element].properties.L = L;
         }
         self.equilibrium = Equilibrium::new(system);
+        self.equilibrium.set_predictor(self.predictor);
         self.rebuild = false;
         Ok(())
     }

@@ -1,0 +1,422 @@
+//! `msqs bench`: run time against error for every benchmark scene and tolerance, and what the
+//! FMU skips, measured; a markdown report (and an SVG plot) that says how it was made.
+
+mod plot;
+mod scenes;
+mod skipped;
+mod timing;
+mod tradeoff;
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::{Duration, Instant};
+
+use clap::Args;
+
+use skipped::{StepKind, StepResult};
+use timing::Budget;
+use tradeoff::{SceneResult, Tolerance};
+
+#[derive(Args)]
+pub struct BenchArgs {
+    /// Write DIR/benchmarks.md and DIR/benchmarks.svg (without it: the markdown to stdout).
+    #[arg(long, value_name = "DIR")]
+    write: Option<PathBuf>,
+    /// A short run: Figs. 4 and 8, OC3 and chain N = 10 at three tolerances, short batches
+    /// (for checking that the benchmark works, not for its numbers).
+    #[arg(long)]
+    quick: bool,
+    /// Only write the generated decks (the 12-line spread, the chains) into DIR, for
+    /// `msqs solve`, and stop.
+    #[arg(long, value_name = "DIR")]
+    decks: Option<PathBuf>,
+}
+
+/// The targets of issue 6, at the default tolerances.
+const TARGETS: [(&str, f64); 3] = [
+    ("OC3 Hywind", 0.3),
+    ("Fig. 8", 20.0),
+    ("chain N = 1000", 1000.0),
+];
+/// The error target at the default tolerances (relative).
+const ERROR_TARGET: f64 = 1e-9;
+
+fn command_line(args: &BenchArgs) -> String {
+    let mut c = String::from("cargo run --release -- bench");
+    if args.quick {
+        c.push_str(" --quick");
+    }
+    if let Some(dir) = &args.write {
+        c.push_str(&format!(" --write {}", dir.display()));
+    }
+    c
+}
+
+/// The CPU model and the cores this process may use.
+fn machine() -> String {
+    let model = std::fs::read_to_string("/proc/cpuinfo")
+        .ok()
+        .and_then(|s| {
+            s.lines()
+                .find(|l| l.starts_with("model name"))
+                .and_then(|l| l.split(':').nth(1))
+                .map(|m| m.trim().to_string())
+        })
+        .unwrap_or_else(|| "unknown CPU".into());
+    let cores = std::thread::available_parallelism().map_or(0, |n| n.get());
+    format!(
+        "{model}, {cores} cores available, {} {}",
+        std::env::consts::OS,
+        std::env::consts::ARCH
+    )
+}
+
+/// Today's date (UTC) from the system clock, as YYYY-MM-DD.
+fn today() -> String {
+    let secs = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_secs()) as i64;
+    // Civil date from days since 1970-01-01 (Howard Hinnant's algorithm).
+    let z = secs.div_euclid(86_400) + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z - era * 146_097;
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let day = doy - (153 * mp + 2) / 5 + 1;
+    let month = if mp < 10 { mp + 3 } else { mp - 9 };
+    let year = yoe + era * 400 + i64::from(month <= 2);
+    format!("{year:04}-{month:02}-{day:02}")
+}
+
+/// The commit being measured, if this is a git checkout.
+fn commit() -> String {
+    let run = |args: &[&str]| {
+        std::process::Command::new("git")
+            .args(args)
+            .current_dir(env!("CARGO_MANIFEST_DIR"))
+            .output()
+            .ok()
+            .filter(|o| o.status.success())
+            .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
+    };
+    match run(&["rev-parse", "--short", "HEAD"]) {
+        Some(hash) => {
+            let dirty = run(&["status", "--porcelain", "--untracked-files=no"])
+                .is_some_and(|s| !s.is_empty());
+            if dirty {
+                format!("{hash} + uncommitted changes")
+            } else {
+                hash
+            }
+        }
+        None => "unknown (not a git checkout)".into(),
+    }
+}
+
+fn sci(x: f64) -> String {
+    if x == 0.0 {
+        "0".into()
+    } else {
+        format!("{x:.1e}")
+    }
+}
+
+fn us(x: f64) -> String {
+    if x >= 100.0 {
+        format!("{x:.0}")
+    } else if x >= 10.0 {
+        format!("{x:.1}")
+    } else if x >= 1.0 {
+        format!("{x:.2}")
+    } else {
+        format!("{x:.3}")
+    }
+}
+
+fn headline(results: &[SceneResult], out: &mut String) {
+    out.push_str(
+        "| scene | nodes | elements | outer unknowns | warm step [us] | cold solve [us] | \
+         warm error | cold error | error against the exact catenary | outer iterations \
+         warm (out / back), cold | target |\n|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|\n",
+    );
+    for r in results {
+        let Some(p) = r.points.iter().find(|p| p.tolerance.is_default()) else {
+            continue;
+        };
+        let error = p.warm_error.max(p.cold_error);
+        let target = match TARGETS.iter().find(|(name, _)| *name == r.name) {
+            Some((_, t)) => format!(
+                "warm <= {} us: {}; error <= 1e-9: {}",
+                us(*t),
+                if p.warm.median <= *t {
+                    "met"
+                } else {
+                    "**missed**"
+                },
+                if error <= ERROR_TARGET {
+                    "met"
+                } else {
+                    "**missed**"
+                }
+            ),
+            None => format!(
+                "error <= 1e-9: {}",
+                if error <= ERROR_TARGET {
+                    "met"
+                } else {
+                    "**missed**"
+                }
+            ),
+        };
+        out.push_str(&format!(
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} / {}, {} | {target} |\n",
+            r.name,
+            r.nodes,
+            r.elements,
+            r.unknowns,
+            us(p.warm.median),
+            us(p.cold.median),
+            sci(p.warm_error),
+            sci(p.cold_error),
+            p.analytic_error.map_or("-".into(), sci),
+            p.warm_iterations.0,
+            p.warm_iterations.1,
+            p.cold_iterations
+        ));
+    }
+}
+
+fn scaling(results: &[SceneResult], out: &mut String) {
+    let chains: Vec<(&SceneResult, &tradeoff::Point)> = results
+        .iter()
+        .filter(|r| r.name.starts_with("chain"))
+        .filter_map(|r| {
+            r.points
+                .iter()
+                .find(|p| p.tolerance.is_default())
+                .map(|p| (r, p))
+        })
+        .collect();
+    if chains.len() < 2 {
+        return;
+    }
+    out.push_str(
+        "\n**Scaling with N** (chains, default tolerances): time per segment, which is \
+         constant if the cost grows linearly.\n\n| N | warm [us] | warm per segment [us] | \
+         cold [us] | cold per segment [us] |\n|---:|---:|---:|---:|---:|\n",
+    );
+    for (r, p) in chains {
+        let n = r.elements as f64;
+        out.push_str(&format!(
+            "| {} | {} | {} | {} | {} |\n",
+            r.elements,
+            us(p.warm.median),
+            us(p.warm.median / n),
+            us(p.cold.median),
+            us(p.cold.median / n)
+        ));
+    }
+}
+
+fn sweep_table(r: &SceneResult, out: &mut String) {
+    out.push_str(&format!(
+        "\n### {} ({} nodes, {} elements, {} outer unknowns)\n\n",
+        r.name, r.nodes, r.elements, r.unknowns
+    ));
+    if let Some(e) = r.reference_analytic_error {
+        out.push_str(&format!(
+            "The reference itself is {} from the exact single catenary.\n\n",
+            sci(e)
+        ));
+    }
+    let analytic = r.points.iter().any(|p| p.analytic_error.is_some());
+    out.push_str(
+        "| tolerance (outer / element) | warm median [us] | warm min [us] | cold median [us] | \
+         cold min [us] | warm error | cold error |",
+    );
+    if analytic {
+        out.push_str(" error against the exact catenary |");
+    }
+    out.push_str(
+        " outer iterations warm (out / back), cold |\n|---|---:|---:|---:|---:|---:|---:|",
+    );
+    if analytic {
+        out.push_str("---:|");
+    }
+    out.push_str("---:|\n");
+    for p in &r.points {
+        out.push_str(&format!(
+            "| {} | {} | {} | {} | {} | {} | {} |",
+            p.tolerance.label(),
+            us(p.warm.median),
+            us(p.warm.min),
+            us(p.cold.median),
+            us(p.cold.min),
+            sci(p.warm_error),
+            sci(p.cold_error)
+        ));
+        if analytic {
+            out.push_str(&format!(" {} |", p.analytic_error.map_or("-".into(), sci)));
+        }
+        out.push_str(&format!(
+            " {} / {}, {} |\n",
+            p.warm_iterations.0, p.warm_iterations.1, p.cold_iterations
+        ));
+    }
+}
+
+fn skipped_table(results: &[StepResult], out: &mut String) {
+    out.push_str(
+        "| scene | outer unknowns | step | median [us] | min [us] | ratio to the normal step |\n\
+         |---|---:|---|---:|---:|---:|\n",
+    );
+    for r in results {
+        let normal = r
+            .timings
+            .iter()
+            .find(|(k, _)| *k == StepKind::Loads)
+            .map_or(f64::NAN, |(_, t)| t.median);
+        for (kind, t) in &r.timings {
+            let what = if *kind == StepKind::LoadsAndStiffness {
+                format!(
+                    "moved, loads and all {} K entries read",
+                    r.stiffness_entries
+                )
+            } else {
+                kind.describe().to_string()
+            };
+            out.push_str(&format!(
+                "| {} | {} | {what} | {} | {} | {:.2} |\n",
+                r.name,
+                r.unknowns,
+                us(t.median),
+                us(t.min),
+                t.median / normal
+            ));
+        }
+    }
+}
+
+fn report(
+    args: &BenchArgs,
+    tolerances: &[Tolerance],
+    budget: Budget,
+    results: &[SceneResult],
+    steps: &[StepResult],
+    wall: Duration,
+) -> String {
+    let mut out = String::new();
+    out.push_str(&format!(
+        "# Benchmarks\n\nGenerated by `{}` (from the repository root; {:.0} s). Do not edit by \
+         hand: run the command again.\n\n- date: {}\n- machine: {}\n- commit: {}\n- build: \
+         release profile (`opt-level = 3`), the library as the FMU uses it\n\n",
+        command_line(args),
+        wall.as_secs_f64(),
+        today(),
+        machine(),
+        commit()
+    ));
+    out.push_str(&format!(
+        "**Method.** Every time is the median (and minimum) over {} batches of about {} ms of \
+         repeated calls, after a warm-up batch; the machine is shared, so medians move by \
+         10-30 % between runs, and only numbers from one run are compared. A *warm step* moves \
+         the vessel nodes (scenes without any: the fairlead Fix node) by {} m in x and \
+         re-solves, alternating out and back (`Equilibrium::set_position` + `solve`: the \
+         first-order predictor, then Newton). A *cold solve* starts from the deck's guesses \
+         (the one-off `Equilibrium::new`, ordering and allocation, is not timed). The solver \
+         tolerance sets both the outer tolerance (node force residual relative to the force \
+         scale) and the element tolerance (Newton correction relative to the forces); \
+         *default* is msqs's defaults. The *error* is the largest difference of any element \
+         end force (relative to the largest tension) or node position or unstretched length \
+         (relative to the longest line) against a reference solved at {:.0e} (its own rounding \
+         floor), at the same vessel position; for the chains also against the exact answer, \
+         the single elastic catenary of the whole line (a chain of exact catenary segments \
+         joined at weightless nodes is that catenary).\n\n",
+        budget.batches,
+        budget.batch.as_millis(),
+        tradeoff::WARM_MOVE,
+        tradeoff::REFERENCE_TOLERANCE
+    ));
+    out.push_str("## Run time against error\n\n### At the default tolerances\n\n");
+    headline(results, &mut out);
+    scaling(results, &mut out);
+    out.push_str(
+        "\n![time against error, one curve per scene](benchmarks.svg)\n\n\
+         ### Every tolerance\n",
+    );
+    let labels: Vec<String> = tolerances.iter().map(|t| t.label()).collect();
+    out.push_str(&format!("\nTolerances: {}.\n", labels.join(", ")));
+    for r in results {
+        sweep_table(r, &mut out);
+    }
+    out.push_str(&format!(
+        "\n## What is skipped, measured\n\nOne co-simulation step of the FMU instance (the safe \
+         state machine behind the C exports, in process): fmi2SetReal of every Vessel node \
+         position ({} m out and back in x), fmi2DoStep, fmi2GetReal of the vessel loads. The \
+         FMU solves only when an input changed and computes the stiffness only when a K \
+         output (or a directional derivative) is read; the predictor can be switched off \
+         only for this measurement.\n\n",
+        tradeoff::WARM_MOVE
+    ));
+    skipped_table(steps, &mut out);
+    out
+}
+
+pub fn run(args: &BenchArgs) -> Result<ExitCode, String> {
+    if let Some(dir) = &args.decks {
+        std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+        let mut written = vec![("spread12.map".to_string(), scenes::spread12_deck())];
+        for n in [10, 100, 1000] {
+            written.push((format!("chain{n}.map"), scenes::chain_deck(n)));
+        }
+        for (name, text) in written {
+            let path = dir.join(&name);
+            std::fs::write(&path, text).map_err(|e| format!("{}: {e}", path.display()))?;
+            eprintln!("msqs: wrote {}", path.display());
+        }
+        return Ok(ExitCode::SUCCESS);
+    }
+    let t0 = Instant::now();
+    let budget = if args.quick {
+        Budget {
+            batch: Duration::from_millis(1),
+            batches: 5,
+        }
+    } else {
+        Budget {
+            batch: Duration::from_millis(4),
+            batches: 21,
+        }
+    };
+    let tolerances = tradeoff::tolerances(args.quick);
+    let mut results = Vec::new();
+    for scene in scenes::scenes(args.quick)? {
+        eprintln!("msqs bench: {} ...", scene.name);
+        results.push(tradeoff::sweep(&scene, &tolerances, budget)?);
+    }
+    let mut steps = Vec::new();
+    for scene in skipped::step_scenes() {
+        eprintln!("msqs bench: FMU steps of {} ...", scene.name);
+        steps.push(skipped::measure(&scene, budget)?);
+    }
+    let markdown = report(args, &tolerances, budget, &results, &steps, t0.elapsed());
+    match &args.write {
+        Some(dir) => {
+            std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+            let md = dir.join("benchmarks.md");
+            let svg = dir.join("benchmarks.svg");
+            std::fs::write(&md, &markdown).map_err(|e| format!("{}: {e}", md.display()))?;
+            std::fs::write(&svg, plot::svg(&results))
+                .map_err(|e| format!("{}: {e}", svg.display()))?;
+            eprintln!(
+                "msqs bench: wrote {} and {} in {:.0} s",
+                md.display(),
+                svg.display(),
+                t0.elapsed().as_secs_f64()
+            );
+        }
+        None => print!("{markdown}"),
+    }
+    Ok(ExitCode::SUCCESS)
+}
