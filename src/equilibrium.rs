@@ -165,6 +165,14 @@ pub enum SolveError {
     Singular { unknown: String },
     /// A node ended below the seabed.
     BelowSeabed { node: usize, z: f64, depth: f64 },
+    /// The iteration drove a node onto the seabed, where its force balance still pulls it
+    /// down by `pull` [N] (the model has no node-seabed contact).
+    OnSeabed {
+        node: usize,
+        z: f64,
+        depth: f64,
+        pull: f64,
+    },
     /// A position given from outside is not finite.
     BadInput { message: String },
 }
@@ -194,12 +202,29 @@ impl std::fmt::Display for SolveError {
                  equilibrium with the node off the seabed exists",
                 -depth
             ),
+            SolveError::OnSeabed {
+                node,
+                z,
+                depth,
+                pull,
+            } => write!(
+                f,
+                "node {node} was driven onto the seabed at z = {} m ({:.3e} m above it), where \
+                 its lines and weight still pull it down by {pull:.6e} N: the model has no \
+                 node-seabed contact, and no equilibrium with the node off the seabed was found",
+                -depth,
+                z + depth
+            ),
             SolveError::BadInput { message } => f.write_str(message),
         }
     }
 }
 
 impl std::error::Error for SolveError {}
+
+/// Height above its seabed anchor within which a node counts as driven onto the seabed when
+/// a solve fails, relative to the depth [-].
+const ON_SEABED_HEIGHT: f64 = 1e-6;
 
 /// One evaluation of the equations at a state.
 struct Evaluation {
@@ -557,21 +582,26 @@ impl Equilibrium {
                 break self.finish(eval, iterations, residual);
             }
             if iterations >= settings.max_iterations {
-                break Err(SolveError::NoConvergence {
-                    iterations,
-                    residual,
-                    worst,
-                });
+                break Err(self.diagnose(
+                    &eval,
+                    SolveError::NoConvergence {
+                        iterations,
+                        residual,
+                        worst,
+                    },
+                ));
             }
             iterations += 1;
             if let Err(e) = jacobian.factor() {
-                break Err(self.singular(e));
+                if let Err(e) = self.factor_regularised(&x, &eval, jacobian, e) {
+                    break Err(self.diagnose(&eval, e));
+                }
             }
             for (s, r) in step.iter_mut().zip(&eval.residual) {
                 *s = -r;
             }
             if let Err(e) = jacobian.solve(&mut step) {
-                break Err(self.singular(e));
+                break Err(self.diagnose(&eval, self.singular(e)));
             }
             let step_norm = norm(&step);
             // Keep iterated lengths positive: at most a tenfold shrink per step.
@@ -608,14 +638,17 @@ impl Equilibrium {
             }
             let Some((trial, trial_eval)) = accepted else {
                 if let Some(e) = last_error {
-                    break Err(e);
+                    break Err(self.diagnose(&eval, e));
                 }
                 let (residual, worst) = self.residual_norm(&eval);
-                break Err(SolveError::NoConvergence {
-                    iterations,
-                    residual,
-                    worst,
-                });
+                break Err(self.diagnose(
+                    &eval,
+                    SolveError::NoConvergence {
+                        iterations,
+                        residual,
+                        worst,
+                    },
+                ));
             };
             x = trial;
             eval = trial_eval;
@@ -710,6 +743,111 @@ impl Equilibrium {
             }
         }
         Some(x.iter().zip(&rhs).map(|(a, d)| a + alpha * d).collect())
+    }
+
+    /// After the Jacobian at `x` failed to factor with `error`: where a node's coordinate is
+    /// singular because no line at the node resists that motion to first order (every line
+    /// there slack, H = 0, or hanging straight, l = 0, where a folded line's lateral stiffness
+    /// tends to zero like W / (2 ln(1/H)): a buoy right below its fairlead), the Jacobian is
+    /// re-assembled at `x` with the string stiffness of the node's lines, the sum of T/L over
+    /// them, added on that coordinate's diagonal (restoring), and factored again, for each
+    /// singular column in turn. This changes only the Newton path, not the equations: the
+    /// residual and the convergence test are the model's, and a node whose balance along that
+    /// coordinate already holds (R = 0) is not moved by it. `Err`: still singular (a
+    /// non-finite entry, a length, no tension at the node), as `error` says.
+    fn factor_regularised(
+        &self,
+        x: &[f64],
+        eval: &Evaluation,
+        jacobian: &mut BandedMatrix,
+        mut error: BandedError,
+    ) -> Result<(), SolveError> {
+        let mut added: Vec<(usize, usize, f64)> = Vec::new();
+        for _ in 0..16 {
+            let BandedError::Singular { column, pivot } = error else {
+                break;
+            };
+            let Some(&Unknown::Position { node, axis }) = self.layout.column_unknown.get(column)
+            else {
+                break;
+            };
+            let Some(row) = self.layout.equation_row[node][axis as usize] else {
+                break;
+            };
+            if !pivot.is_finite() || added.iter().any(|&(_, c, _)| c == column) {
+                break;
+            }
+            let stiffness: f64 = self
+                .system
+                .elements
+                .iter()
+                .zip(&eval.elements)
+                .map(|(e, st)| {
+                    let tension = if e.fairlead == node {
+                        st.solution.fairlead_tension()
+                    } else if e.anchor == node {
+                        st.solution.anchor_tension()
+                    } else {
+                        0.0
+                    };
+                    tension / st.L
+                })
+                .sum();
+            if !(stiffness > 0.0 && stiffness.is_finite()) {
+                break;
+            }
+            added.push((row, column, -stiffness));
+            self.evaluate(x, Some(jacobian))?;
+            for &(r, c, k) in &added {
+                if jacobian.add(r, c, k).is_err() {
+                    return Err(self.singular(error));
+                }
+            }
+            match jacobian.factor() {
+                Ok(()) => return Ok(()),
+                Err(e) => error = e,
+            }
+        }
+        Err(self.singular(error))
+    }
+
+    /// Why a solve failed at the accepted iterate `eval` (the current state): `error`, unless
+    /// the iteration drove a node onto the seabed (the fairlead of a seabed-anchored element,
+    /// within [`ON_SEABED_HEIGHT`] of the depth above its anchor) where its force balance still pulls
+    /// it down. There the element's vertical stiffness is infinite (a line stretched on the
+    /// seabed lifts like the square root of the height), so Newton can only creep towards
+    /// the seabed, and at the seabed the node's z is undetermined: the solver then reports
+    /// the node and the pull rather than the Jacobian's singularity or a trial's span below
+    /// the seabed.
+    fn diagnose(&self, eval: &Evaluation, error: SolveError) -> SolveError {
+        let system = &self.system;
+        let depth = system.environment.depth;
+        // (node, its z from the anchor and the span, the pull)
+        let mut sunk: Option<(usize, f64, f64)> = None;
+        for (e, state) in system.elements.iter().zip(&eval.elements) {
+            if !e.properties.anchor_on_seabed || state.h > ON_SEABED_HEIGHT * depth {
+                continue;
+            }
+            let Some(r) = self.layout.equation_row[e.fairlead][Axis::Z as usize] else {
+                continue;
+            };
+            let pull = -eval.residual[r];
+            if pull > system.settings.tolerance * eval.force_scale
+                && sunk.is_none_or(|(_, _, p)| pull > p)
+            {
+                let z = self.positions[e.anchor][2] + state.h;
+                sunk = Some((e.fairlead, z, pull));
+            }
+        }
+        match sunk {
+            Some((node, z, pull)) => SolveError::OnSeabed {
+                node: system.nodes[node].id,
+                z,
+                depth,
+                pull,
+            },
+            None => error,
+        }
     }
 
     fn singular(&self, error: BandedError) -> SolveError {

@@ -680,7 +680,9 @@ pub struct SceneResult {
 /// a solver failure.
 fn physical_reason(e: &SolveError) -> Option<String> {
     match e {
-        SolveError::BelowSeabed { .. } => Some(format!("no equilibrium off the seabed: {e}")),
+        SolveError::BelowSeabed { .. } | SolveError::OnSeabed { .. } => {
+            Some(format!("no equilibrium off the seabed: {e}"))
+        }
         SolveError::Element {
             error: ElementError::FairleadBelowSeabed { .. },
             ..
@@ -689,13 +691,64 @@ fn physical_reason(e: &SolveError) -> Option<String> {
     }
 }
 
+/// `system` with the Connect nodes `pinned` held at `height` above the seabed (z = -depth +
+/// height): their z no longer iterated and their vertical balance dropped, so the vertical
+/// force that holds each one there becomes a reaction. Every element keeps the seabed contact
+/// the model gives it: contact only for a line whose anchor is a fixed node on the seabed, so a
+/// line that starts at a pinned node hangs free, as it does from that node at any height in
+/// the model. (Giving it contact instead would let the line from a buoy to the vessel rest on
+/// the seabed with V_A = 0 in the probe while it hangs from the buoy, V_A < 0, in the model:
+/// the probe would then find every net-buoyant node lifting off whether or not it can.)
+fn pin_nodes(system: &System, pinned: &[usize], height: f64) -> System {
+    let depth = system.environment.depth;
+    let mut sys = system.clone();
+    for &k in pinned {
+        sys.nodes[k].iterated[2] = false;
+        sys.nodes[k].position[2] = -depth + height;
+        sys.nodes[k].force[2] = None;
+        sys.unknowns.retain(|u| {
+            *u != Unknown::Position {
+                node: k,
+                axis: Axis::Z,
+            }
+        });
+        sys.equations
+            .retain(|q| !(q.node == k && q.axis == Axis::Z));
+    }
+    sys
+}
+
+/// The vessel positions set and `system` solved; the solution must verify.
+fn solve_checked(
+    system: &System,
+    vessel_positions: &[(usize, [f64; 3])],
+    what: &str,
+) -> Result<Solution, String> {
+    let mut eq = Equilibrium::new(system.clone());
+    for &(v, p) in vessel_positions {
+        eq.set_position(v, p).map_err(|e| e.to_string())?;
+    }
+    let s = eq
+        .solve()
+        .map_err(|e| format!("{what} did not solve either: {e}"))?;
+    let c = check(system, &s);
+    if !c.verified() {
+        return Err(format!(
+            "{what}'s solution does not verify: {}",
+            c.problems.join("; ")
+        ));
+    }
+    Ok(s)
+}
+
 /// Whether Connect nodes rest on the seabed at the given vessel positions (a clump too
 /// heavy for its lines, or a buoy too weak to carry the lines hanging from it), found
 /// without the main solve: every Connect node is pinned to the seabed (z =
 /// -depth, its vertical balance dropped, placed just beyond its seabed line's reach so that
 /// line lies stretched on the seabed), the rest solved; nodes the seabed would have to pull
 /// down are released and the solve repeated. Returns the reason in words, with the seabed
-/// reactions, if at least one node needs the seabed's support.
+/// reactions, if at least one node needs the seabed's support. The lines keep the model's
+/// seabed contact (see [`pin_nodes`]): a line that starts at a pinned node hangs free.
 ///
 /// `Err` says why not: no Connect node needs the seabed (so an equilibrium off the seabed
 /// should exist), or the probe itself could not be solved.
@@ -718,25 +771,11 @@ pub fn rests_on_seabed(
                     .into(),
             );
         }
-        let mut sys = system.clone();
+        let mut sys = pin_nodes(system, &pinned, 0.0);
         for &k in &pinned {
-            sys.nodes[k].iterated[2] = false;
-            sys.nodes[k].position[2] = -env.depth;
-            sys.nodes[k].force[2] = None;
-            sys.unknowns.retain(|u| {
-                *u != Unknown::Position {
-                    node: k,
-                    axis: Axis::Z,
-                }
-            });
-            sys.equations
-                .retain(|q| !(q.node == k && q.axis == Axis::Z));
-            for e in &mut sys.elements {
-                if e.anchor == k {
-                    e.properties.anchor_on_seabed = true;
-                }
-                let anchor = system.nodes[e.anchor].position;
-                if e.fairlead == k && anchor[2] == -env.depth {
+            for e in &system.elements {
+                if e.fairlead == k && e.properties.anchor_on_seabed {
+                    let anchor = system.nodes[e.anchor].position;
                     let p = system.nodes[k].position;
                     let (dx, dy) = (p[0] - anchor[0], p[1] - anchor[1]);
                     let d = dx.hypot(dy).max(f64::MIN_POSITIVE);
@@ -746,20 +785,7 @@ pub fn rests_on_seabed(
                 }
             }
         }
-        let mut eq = Equilibrium::new(sys.clone());
-        for &(v, p) in vessel_positions {
-            eq.set_position(v, p).map_err(|e| e.to_string())?;
-        }
-        let s = eq
-            .solve()
-            .map_err(|e| format!("the seabed probe did not solve either: {e}"))?;
-        let probe_check = check(&sys, &s);
-        if !probe_check.verified() {
-            return Err(format!(
-                "the seabed probe's solution does not verify: {}",
-                probe_check.problems.join("; ")
-            ));
-        }
+        let s = solve_checked(&sys, vessel_positions, "the seabed probe")?;
         if s.positions.iter().any(|p| p[2] < -env.depth * (1.0 + 1e-9)) {
             return Err("the seabed probe put a node below the seabed".into());
         }
@@ -788,6 +814,37 @@ pub fn rests_on_seabed(
         pinned.retain(|k| !lifting.contains(k));
     }
     Err("the seabed probe's active set did not settle in 4 rounds".into())
+}
+
+/// The vertical force that would hold each Connect node at each of `heights` above the
+/// seabed [m] (ascending), at the given vessel positions: every Connect node pinned at that
+/// height (see [`pin_nodes`]) and the rest solved, each height warm-started from the last
+/// one solved. Per height, the forces per Connect node in node order, as (node index, force
+/// [N], positive: the node must be held up), or why that height's solve failed or did not
+/// verify. A node with its z free settles where this force is zero, so a node whose force is
+/// positive at every height from the seabed to the surface has no equilibrium off the seabed:
+/// wherever it is, its lines and weight pull it down. (The lines of different Connect nodes
+/// meet only at fixed nodes in the spread families, so each node's column stands alone.)
+pub fn vertical_support_scan(
+    system: &System,
+    vessel_positions: &[(usize, [f64; 3])],
+    heights: &[f64],
+) -> Vec<Result<Vec<(usize, f64)>, String>> {
+    let connect: Vec<usize> = (0..system.nodes.len())
+        .filter(|&k| system.nodes[k].kind == NodeKind::Connect && system.nodes[k].iterated[2])
+        .collect();
+    let mut start = system.clone();
+    heights
+        .iter()
+        .map(|&height| {
+            let sys = pin_nodes(&start, &connect, height);
+            let s = solve_checked(&sys, vessel_positions, &format!("the scan at {height} m"))?;
+            for &k in &connect {
+                start.nodes[k].position = s.positions[k];
+            }
+            Ok(connect.iter().map(|&k| (k, s.node_forces[k][2])).collect())
+        })
+        .collect()
 }
 
 /// Solves `scene` at each of its offsets and checks every solution.

@@ -1,13 +1,14 @@
 //! The stress generator: a short run verifies, and the checker catches wrong answers.
 
-use msqs::equilibrium::Equilibrium;
-use msqs::stress::{check, generate, run, summarise, Family, Outcome};
+use msqs::equilibrium::{Equilibrium, SolveError};
+use msqs::stress::{
+    check, generate, run, run_scene, summarise, vertical_support_scan, Family, Outcome, Scene,
+};
 
 /// The failed scenes of a run, one line each with what re-runs them.
-fn failures(seed: u64, count: usize, skip: &[Family]) -> Vec<String> {
+fn failures(seed: u64, count: usize) -> Vec<String> {
     run(seed, count)
         .iter()
-        .filter(|r| !skip.contains(&r.family))
         .filter_map(|r| match &r.outcome {
             Outcome::Failed(m) => Some(format!(
                 "--seed {seed} --only {}: {} :: {m}",
@@ -19,23 +20,102 @@ fn failures(seed: u64, count: usize, skip: &[Family]) -> Vec<String> {
 }
 
 #[test]
-fn short_run_has_no_failures_outside_spread_buoy() {
-    let f = failures(1, 300, &[Family::SpreadBuoy]);
+fn short_run_has_no_failures() {
+    let f = failures(1, 300);
     assert!(f.is_empty(), "{}", f.join("\n"));
     let summary = summarise(&run(1, 300));
     assert_eq!(summary.len(), Family::ALL.len());
     assert!(summary.iter().all(|s| s.verified > 0), "{summary:?}");
 }
 
-/// Known solver failures: from the deck's guess (the buoy on the anchor-fairlead chord) the
-/// outer Newton hits a singular Jacobian, or a seabed-anchored element's fairlead dips below
-/// the seabed, in some buoy spreads although the seabed probe shows the buoys would lift off.
-/// (seed 1: scenes 35, 119, 287 of the first 300.)
+/// The vessel positions of `scene` at offset `step`.
+fn vessel_positions(scene: &Scene, step: usize) -> Vec<(usize, [f64; 3])> {
+    let o = scene.offsets[step];
+    scene
+        .system
+        .vessel_nodes()
+        .into_iter()
+        .map(|v| {
+            let p = scene.system.nodes[v].position;
+            (v, [p[0] + o[0], p[1] + o[1], p[2] + o[2]])
+        })
+        .collect()
+}
+
+/// Formerly failing spread-buoy scenes (seed 1: 35, 119, 287; 5447 at its second offset,
+/// where the buoy needs only 1.7 N of support) have no equilibrium with every buoy off the
+/// seabed: the line from a buoy to the vessel may not rest on the seabed (its anchor, the
+/// buoy, is not a fixed seabed node), so its catenary sags below the seabed and hangs more
+/// weight on the buoy than the buoy's net lift. They are rejected, and independently of the
+/// solver a scan over the buoys' height shows a buoy that needs upward support at every
+/// height from the seabed to the fairleads' depth. (The seabed probe used to give that line
+/// seabed contact, V_A = 0, and so found every net-buoyant node lifting off.)
 #[test]
-#[ignore = "the system solver fails on some spread-buoy scenes (issue 6, item 3)"]
-fn short_run_has_no_failures() {
-    let f = failures(1, 300, &[]);
-    assert!(f.is_empty(), "{}", f.join("\n"));
+fn sinking_buoys_are_rejected_for_a_reason_the_height_scan_confirms() {
+    for (index, step) in [(35, 0), (119, 0), (287, 0), (5447, 1)] {
+        let scene = generate(1, index);
+        assert_eq!(scene.family, Family::SpreadBuoy);
+        let r = run_scene(&scene);
+        let Outcome::Rejected(reason) = &r.outcome else {
+            panic!("scene {index}: {:?}", r.outcome);
+        };
+        assert!(
+            reason.starts_with(&format!("step {step}: no equilibrium off the seabed"))
+                && reason.contains("of seabed support")
+                && reason.contains("was driven onto the seabed"),
+            "scene {index}: {reason}"
+        );
+        let positions = vessel_positions(&scene, step);
+        let depth = scene.system.environment.depth;
+        let top = depth + positions[0].1[2];
+        let mut heights = vec![0.0];
+        let mut h = 1e-6;
+        while h < top {
+            heights.push(h);
+            h *= 2.0;
+        }
+        heights.push(top * (1.0 - 1e-6));
+        let rows: Vec<Vec<(usize, f64)>> =
+            vertical_support_scan(&scene.system, &positions, &heights)
+                .into_iter()
+                .zip(&heights)
+                .map(|(row, h)| row.unwrap_or_else(|e| panic!("scene {index} at {h} m: {e}")))
+                .collect();
+        let sinking = (0..rows[0].len())
+            .filter(|&j| rows.iter().all(|row| row[j].1 > 0.0))
+            .count();
+        assert!(sinking > 0, "scene {index}: {rows:?}");
+    }
+}
+
+/// The solver says why: the buoy ends on the seabed still pulled down, by what the pinned
+/// probe finds it needs (seed 1, scene 287: 1.9488e3 N, within 0.1 %).
+#[test]
+fn a_sinking_buoy_is_reported_on_the_seabed_with_its_pull() {
+    let scene = generate(1, 287);
+    let mut eq = Equilibrium::new(scene.system.clone());
+    for (v, p) in vessel_positions(&scene, 0) {
+        eq.set_position(v, p).unwrap();
+    }
+    match eq.solve() {
+        Err(SolveError::OnSeabed { z, depth, pull, .. }) => {
+            assert!((z + depth).abs() <= 1e-6 * depth, "z = {z}");
+            assert!((pull - 1948.75).abs() <= 2.0, "pull = {pull}");
+        }
+        other => panic!("{other:?}"),
+    }
+}
+
+/// Formerly failing spread-buoy scenes that do have an equilibrium (seed 3: 4559, 7955): on a
+/// ramp a buoy ends right below its vessel (l = 0: the line up to the vessel folded, the line
+/// to the anchor slack, no lateral stiffness at the buoy), and the singular Jacobian used to
+/// stop the solve.
+#[test]
+fn buoys_right_below_their_vessel_verify() {
+    for index in [4559, 7955] {
+        let r = run_scene(&generate(3, index));
+        assert_eq!(r.outcome, Outcome::Verified, "scene {index}: {:?}", r.log);
+    }
 }
 
 #[test]

@@ -492,3 +492,34 @@ fn fig8_warm_start_returns_the_cold_answer() {
         assert!(d <= 1e-9 * 500.0, "node index {i}: {g:?} vs {w:?}");
     }
 }
+
+/// A buoy guessed right below its vessel fairlead, in a spread where that is where it hangs
+/// (stress seed 3, scene 4559: the line to the anchor slack, the line up to the vessel
+/// folded): at l = 0 no line resists a sideways move to first order (the folded line's
+/// lateral stiffness tends to zero like W / (2 ln(1/H))), so the Jacobian is singular there,
+/// yet the node is in balance. The solve converges and the answer verifies.
+#[test]
+fn buoy_right_below_its_fairlead_converges() {
+    use msqs::deck::NodeKind;
+    use msqs::stress::{check, generate};
+    let mut system = generate(3, 4559).system;
+    let depth = system.environment.depth;
+    for k in 0..system.nodes.len() {
+        if system.nodes[k].kind == NodeKind::Connect {
+            // Nodes come as anchor, vessel, buoy per line.
+            let v = system.nodes[k - 1].position;
+            assert_eq!(system.nodes[k - 1].kind, NodeKind::Vessel);
+            system.nodes[k].position = [v[0], v[1], -0.9 * depth];
+        }
+    }
+    let s = Equilibrium::new(system.clone())
+        .solve()
+        .unwrap_or_else(|e| panic!("{e}"));
+    let c = check(&system, &s);
+    assert!(c.verified(), "{:?}", c.problems);
+    for (i, e) in s.elements.iter().enumerate() {
+        if i % 2 == 1 {
+            assert_eq!(e.l, 0.0, "element {}: {e:?}", i + 1);
+        }
+    }
+}

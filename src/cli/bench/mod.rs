@@ -329,7 +329,7 @@ fn report(
          scale) and the element tolerance (Newton correction relative to the forces); \
          *default* is msqs's defaults. The *error* is the largest difference of any element \
          end force (relative to the largest tension) or node position or unstretched length \
-         (relative to the longest line) against a reference solved at {:.0e} (its own rounding \
+         (relative to the water depth or the longest element, whichever is larger) against a reference solved at {:.0e} (its own rounding \
          floor), at the same vessel position; for the chains also against the exact answer, \
          the single elastic catenary of the whole line (a chain of exact catenary segments \
          joined at weightless nodes is that catenary).\n\n",

@@ -130,8 +130,8 @@ fn place(scene: &Scene, eq: &mut Equilibrium, base: &[[f64; 3]], dx: f64) -> Res
 
 /// The error of `s` against `reference`: the largest difference of any element end force,
 /// relative to the reference's largest tension, or of any node position or unstretched
-/// length, relative to the longest line [-].
-pub fn error(s: &Solution, reference: &Solution) -> f64 {
+/// length, relative to `length_scale` [-].
+pub fn error(s: &Solution, reference: &Solution, length_scale: f64) -> f64 {
     let scale_force = reference
         .elements
         .iter()
@@ -141,11 +141,7 @@ pub fn error(s: &Solution, reference: &Solution) -> f64 {
                 .max(e.solution.anchor_tension())
         })
         .fold(f64::MIN_POSITIVE, f64::max);
-    let scale_length = reference
-        .elements
-        .iter()
-        .map(|e| e.L)
-        .fold(f64::MIN_POSITIVE, f64::max);
+    let scale_length = length_scale.max(f64::MIN_POSITIVE);
     let mut worst: f64 = 0.0;
     for (a, b) in s.elements.iter().zip(&reference.elements) {
         for (x, y) in [
@@ -212,6 +208,17 @@ fn analytic_error(scene: &Scene, s: &Solution) -> Result<Option<f64>, String> {
     Ok(Some(worst))
 }
 
+/// The length positions are measured against: the water depth or the longest element,
+/// whichever is larger [m].
+pub fn length_scale(scene: &Scene) -> f64 {
+    scene
+        .system
+        .elements
+        .iter()
+        .map(|e| e.properties.L)
+        .fold(scene.system.environment.depth, f64::max)
+}
+
 /// The reference solutions at the base and the moved positions.
 fn references(scene: &Scene) -> Result<(Solution, Solution), String> {
     let mut eq = equilibrium(scene, Tolerance::both(REFERENCE_TOLERANCE));
@@ -243,7 +250,8 @@ pub fn sweep(
         let mut eq = equilibrium(scene, tol);
         let initial = eq.warm_state();
         let cold_solution = eq.solve().map_err(|e| fail("cold solve", e.to_string()))?;
-        let cold_error = error(&cold_solution, &reference_base);
+        let scale = length_scale(scene);
+        let cold_error = error(&cold_solution, &reference_base, scale);
         let cold = time(budget, || {
             eq.restore(initial.clone());
             eq.solve()
@@ -267,7 +275,8 @@ pub fn sweep(
         }
         let s_out = step(&mut eq, &mut out)?;
         let s_back = step(&mut eq, &mut out)?;
-        let warm_error = error(&s_out, &reference_moved).max(error(&s_back, &reference_base));
+        let warm_error =
+            error(&s_out, &reference_moved, scale).max(error(&s_back, &reference_base, scale));
         let analytic = match (
             analytic_error(scene, &cold_solution)?,
             analytic_error(scene, &s_out)?,
