@@ -20,6 +20,7 @@ use common::machine;
 use msqs::deck;
 use msqs::equilibrium::{Equilibrium, Solution};
 use msqs::model::{EnvironmentSettings, System};
+use msqs::scenes::chain_deck;
 use std::hint::black_box;
 use std::time::{Duration, Instant};
 
@@ -67,59 +68,6 @@ fn openfast_env(depth: f64) -> EnvironmentSettings {
         rho: Some(1025.0),
         g: Some(9.80665),
     }
-}
-
-/// A paper-format chain of `n` steel segments (Fig. 5's line type) of 500/n m each, from an
-/// anchor Fix node at (325, 0, -350) to a fairlead Fix node at the origin, through n - 1
-/// Connect nodes whose `#` guesses lie on the straight chord.
-fn chain_deck(n: usize) -> String {
-    let (anchor, fairlead) = ([325.0, 0.0, -350.0], [0.0, 0.0, 0.0]);
-    let mut nodes = format!(
-        "1 fix {} {} {} 0 0 # # #\n",
-        anchor[0], anchor[1], anchor[2]
-    );
-    for k in 1..n {
-        let t = k as f64 / n as f64;
-        let p: Vec<f64> = (0..3)
-            .map(|i| anchor[i] + t * (fairlead[i] - anchor[i]))
-            .collect();
-        nodes.push_str(&format!(
-            "{} connect #{} #{} #{} 0 0 0 0 0\n",
-            k + 1,
-            p[0],
-            p[1],
-            p[2]
-        ));
-    }
-    nodes.push_str(&format!(
-        "{} fix {} {} {} 0 0 # # #\n",
-        n + 1,
-        fairlead[0],
-        fairlead[1],
-        fairlead[2]
-    ));
-    let mut lines = String::new();
-    for k in 1..=n {
-        lines.push_str(&format!(
-            "{k} steel {} {k} {} x_force z_force\n",
-            500.0 / n as f64,
-            k + 1
-        ));
-    }
-    format!(
-        "----- LINE DICTIONARY -----\n\
-         LineType Diam RhoInAir E CB\n\
-         (-) (m) (kg/m^3) (N/m^2) (-)\n\
-         steel 0.25 7000 200E9 1.0\n\
-         ----- NODE PROPERTIES -----\n\
-         Node Type X Y Z M B FX FY FZ\n\
-         (-) (-) (m) (m) (m) (kg) (m^3) (N) (N) (N)\n\
-         {nodes}\
-         ----- LINE PROPERTIES -----\n\
-         Element LineType UnstrLen NodeAnch NodeFair Flags\n\
-         (-) (-) (m) (-) (-) (-)\n\
-         {lines}"
-    )
 }
 
 fn cases() -> Vec<Case> {

@@ -568,18 +568,36 @@ impl Equilibrium {
             },
             None => self.evaluate(&x, Some(jacobian))?,
         };
+        // The last element force change of a Newton correction at the rounding floor [-].
+        let mut floor_change = f64::INFINITY;
         let outcome = loop {
             let (residual, worst) = self.residual_norm(&eval);
-            if residual
-                <= settings
-                    .tolerance
-                    .max(eval.rounding_floor / eval.force_scale)
-            {
-                self.accept(&x, &eval);
-                if n > 0 {
-                    self.converged = Some((self.positions.clone(), eval.elements.clone()));
+            let floor = eval.rounding_floor / eval.force_scale;
+            let mut step_ready = false;
+            if residual <= settings.tolerance.max(floor) {
+                // Below the tolerance: converged. At the rounding floor above it, the node
+                // residuals no longer bound the error: along a long chain of stiff segments
+                // each node's imbalance is at the floor, but the element forces are off by
+                // their sum. Converged there only once the Newton correction at x changes no
+                // element's end forces by more than the tolerance (relative to the force
+                // scale), or stops shrinking (then it is rounding as well).
+                let converged = residual <= settings.tolerance || n == 0 || {
+                    if let Err(e) = self.newton_step(&x, &eval, jacobian, &mut step) {
+                        break Err(e);
+                    }
+                    step_ready = true;
+                    let change = self.element_force_change(&eval, &step) / eval.force_scale;
+                    let done = change <= settings.tolerance || change > 0.5 * floor_change;
+                    floor_change = change;
+                    done
+                };
+                if converged {
+                    self.accept(&x, &eval);
+                    if n > 0 {
+                        self.converged = Some((self.positions.clone(), eval.elements.clone()));
+                    }
+                    break self.finish(eval, iterations, residual);
                 }
-                break self.finish(eval, iterations, residual);
             }
             if iterations >= settings.max_iterations {
                 break Err(self.diagnose(
@@ -592,16 +610,10 @@ impl Equilibrium {
                 ));
             }
             iterations += 1;
-            if let Err(e) = jacobian.factor() {
-                if let Err(e) = self.factor_regularised(&x, &eval, jacobian, e) {
-                    break Err(self.diagnose(&eval, e));
+            if !step_ready {
+                if let Err(e) = self.newton_step(&x, &eval, jacobian, &mut step) {
+                    break Err(e);
                 }
-            }
-            for (s, r) in step.iter_mut().zip(&eval.residual) {
-                *s = -r;
-            }
-            if let Err(e) = jacobian.solve(&mut step) {
-                break Err(self.diagnose(&eval, self.singular(e)));
             }
             let step_norm = norm(&step);
             // Keep iterated lengths positive: at most a tenfold shrink per step.
@@ -656,6 +668,67 @@ impl Equilibrium {
             self.accept(&x, &eval);
         };
         outcome
+    }
+
+    /// The Newton step at `x`: factors `jacobian` (assembled at `x` by `evaluate`;
+    /// regularised where a node coordinate has no stiffness) and solves J step = -R.
+    fn newton_step(
+        &self,
+        x: &[f64],
+        eval: &Evaluation,
+        jacobian: &mut BandedMatrix,
+        step: &mut [f64],
+    ) -> Result<(), SolveError> {
+        if let Err(e) = jacobian.factor() {
+            self.factor_regularised(x, eval, jacobian, e)
+                .map_err(|e| self.diagnose(eval, e))?;
+        }
+        for (s, r) in step.iter_mut().zip(&eval.residual) {
+            *s = -r;
+        }
+        jacobian
+            .solve(step)
+            .map_err(|e| self.diagnose(eval, self.singular(e)))
+    }
+
+    /// The largest change of any element's end forces (H, V, H_A, V_A) that the correction
+    /// `step` (in column order) would make, to first order through the element sensitivities
+    /// at `eval`, plus the tension times the horizontal rotation of the element [N].
+    fn element_force_change(&self, eval: &Evaluation, step: &[f64]) -> f64 {
+        let layout = &self.layout;
+        let moved = |node: usize| -> [f64; 3] {
+            layout.position_column[node].map(|c| c.map_or(0.0, |c| step[c]))
+        };
+        let mut worst: f64 = 0.0;
+        for (i, (e, st)) in self.system.elements.iter().zip(&eval.elements).enumerate() {
+            let (df, da) = (moved(e.fairlead), moved(e.anchor));
+            let d = [df[0] - da[0], df[1] - da[1], df[2] - da[2]];
+            let dL = layout.length_column[i].map_or(0.0, |c| step[c]);
+            if d == [0.0; 3] && dL == 0.0 {
+                continue;
+            }
+            let [ex, ey] = st.direction;
+            let dl = ex * d[0] + ey * d[1];
+            let lateral = (-ey * d[0] + ex * d[1]).abs();
+            let dh = d[2];
+            let props = LineProperties {
+                L: st.L,
+                ..e.properties
+            };
+            let sens = st.solution.sensitivity(&props);
+            // (An infinite entry, dV/dh of a line lying flat on the seabed, is skipped: it
+            // meets no vertical motion there, which the closed form keeps on the seabed.)
+            for (row, dfdL) in sens.spans.iter().zip(sens.length) {
+                let change = (row[0] * dl + row[1] * dh + dfdL * dL).abs();
+                if change.is_finite() {
+                    worst = worst.max(change);
+                }
+            }
+            if st.l > 0.0 {
+                worst = worst.max(st.solution.H * lateral / st.l);
+            }
+        }
+        worst
     }
 
     /// One simplified-Newton step from `x` with `factored` (the previous converged state's

@@ -250,3 +250,56 @@ fn oc4_semisubmersible_at_zero_offset() {
         rounds_to(e.LB, 242.346, 3, &format!("OC4 line {} L_B", i + 1));
     }
 }
+
+/// A chain of 1000 stiff 0.5 m steel segments is exactly one elastic catenary of 500 m, cold
+/// and after warm 0.1 m moves of its fairlead. Its node residuals bottom out at their rounding
+/// floor (~1e-8 of the tension) before the element forces are exact, and the forces are off by
+/// the sum of those imbalances: the solve must not stop there (it did, 5.9e-7 off, before the
+/// convergence test also asked the Newton correction to change no element force by more than
+/// the tolerance).
+#[test]
+fn chain_of_1000_segments_equals_the_single_catenary_warm_and_cold() {
+    let n = 1000;
+    let text = msqs::scenes::chain_deck(n);
+    let parsed = deck::parse(&text).expect("deck parses");
+    let system = System::from_deck(
+        &parsed.deck,
+        &EnvironmentSettings::default(),
+        &mut Vec::new(),
+    )
+    .expect("system");
+    let props = LineProperties {
+        L: 500.0,
+        ..system.elements[0].properties
+    };
+    let fairlead = system.elements[n - 1].fairlead;
+    let mut eq = Equilibrium::new(system);
+    let base = eq.positions()[fairlead];
+    let exact = ElementOptions {
+        tolerance: 1e-14,
+        ..ElementOptions::default()
+    };
+    for (step, dx) in [0.0, 0.1, 0.0, 0.1, 0.0].into_iter().enumerate() {
+        eq.set_position(fairlead, [base[0] + dx, base[1], base[2]])
+            .unwrap();
+        let s = eq.solve().unwrap_or_else(|e| panic!("step {step}: {e}"));
+        let (ra, rf) = (s.positions[0], s.positions[fairlead]);
+        let l = (rf[0] - ra[0]).hypot(rf[1] - ra[1]);
+        let single = solve(l, rf[2] - ra[2], &props, None, &exact).unwrap();
+        let (top, bottom) = (&s.elements[n - 1].solution, &s.elements[0].solution);
+        let scale = single.fairlead_tension();
+        for (what, got, want) in [
+            ("H", top.H, single.H),
+            ("V", top.V, single.V),
+            ("HA", bottom.HA, single.HA),
+            ("VA", bottom.VA, single.VA),
+        ] {
+            assert!(
+                (got - want).abs() <= 1e-8 * scale,
+                "step {step} (dx = {dx}): {what} = {got} vs the single catenary's {want} \
+                 ({:.1e} of the tension)",
+                (got - want).abs() / scale
+            );
+        }
+    }
+}
