@@ -545,6 +545,9 @@ impl Equilibrium {
         let mut iterations = 0;
         let mut step = vec![0.0; n];
         let mut trial_step = vec![0.0; n];
+        // `trial_step` holds the simplified Newton correction at x (with the previous
+        // iterate's factorisation), from the chord step or the line search.
+        let mut simplified = false;
         // After a vessel move: from the prediction, try one chord step with the converged
         // state's factorisation (made by the predictor) before factoring anew.
         let mut eval = match predicted {
@@ -555,6 +558,7 @@ impl Equilibrium {
                         Some((next, t)) => {
                             x = next;
                             iterations = 1;
+                            simplified = true;
                             std::mem::swap(jacobian, third);
                             t
                         }
@@ -581,12 +585,19 @@ impl Equilibrium {
                 // their sum. Converged there only once the Newton correction at x changes no
                 // element's end forces by more than the tolerance (relative to the force
                 // scale), or stops shrinking (then it is rounding as well).
+                // (The simplified correction at x, if at hand, saves a factorisation; it agrees
+                // with Newton's to first order.)
                 let converged = residual <= settings.tolerance || n == 0 || {
-                    if let Err(e) = self.newton_step(&x, &eval, jacobian, &mut step) {
-                        break Err(e);
-                    }
-                    step_ready = true;
-                    let change = self.element_force_change(&eval, &step) / eval.force_scale;
+                    let correction = if simplified {
+                        &trial_step
+                    } else {
+                        if let Err(e) = self.newton_step(&x, &eval, jacobian, &mut step) {
+                            break Err(e);
+                        }
+                        step_ready = true;
+                        &step
+                    };
+                    let change = self.element_force_change(&eval, correction) / eval.force_scale;
                     let done = change <= settings.tolerance || change > 0.5 * floor_change;
                     floor_change = change;
                     done
@@ -636,10 +647,12 @@ impl Equilibrium {
                         for (s, r) in trial_step.iter_mut().zip(&t.residual) {
                             *s = -r;
                         }
-                        let shorter = jacobian.solve(&mut trial_step).is_ok()
-                            && norm(&trial_step) <= (1.0 - alpha / 2.0) * step_norm;
+                        let solved = jacobian.solve(&mut trial_step).is_ok();
+                        let shorter =
+                            solved && norm(&trial_step) <= (1.0 - alpha / 2.0) * step_norm;
                         let floor = t.rounding_floor / t.force_scale;
                         if shorter || self.residual_norm(&t).0 <= settings.tolerance.max(floor) {
+                            simplified = solved;
                             accepted = Some((trial, t));
                             break;
                         }
