@@ -306,12 +306,18 @@ impl fmt::Display for BandedError {
 
 impl std::error::Error for BandedError {}
 
+#[cold]
+#[inline(never)]
+fn added_to_factored() -> ! {
+    panic!("BandedMatrix::add on a factored matrix; call clear() before assembling again")
+}
+
 /// A square `n`×`n` matrix with `kl` sub-diagonals and `ku` super-diagonals, stored like
 /// LAPACK `dgbtrf` expects: column-major, `ldab = 2·kl + ku + 1` values per column, entry
 /// (i, j) at `data[j·ldab + kl + ku + i − j]`. The first `kl` values of each column are room
 /// for the fill-in that row interchanges create in U (whose upper bandwidth grows to
-/// `kl + ku`). Memory: `n·(2·kl + ku + 1)` values plus `n` pivot indices and `n` column
-/// scales, all allocated in [`BandedMatrix::new`].
+/// `kl + ku`). Memory: `n·(2·kl + ku + 1)` values plus `n` pivot indices, `n` column
+/// scales and `n` reciprocal pivots, all allocated in [`BandedMatrix::new`].
 ///
 /// Lifecycle: assemble with [`add`](Self::add), [`factor`](Self::factor) in place, then
 /// [`solve`](Self::solve) / [`solve_transpose`](Self::solve_transpose) any number of
@@ -328,13 +334,38 @@ pub struct BandedMatrix {
     pivots: Vec<usize>,
     /// Largest magnitude of each column of A, for the relative pivot test.
     column_scale: Vec<f64>,
+    /// 1 / U(j, j), for the back substitution of [`solve`](Self::solve).
+    inverse_diagonal: Vec<f64>,
+    /// Whether every 1 / U(j, j) is a normal number, so that multiplying by it is dividing by
+    /// U(j, j) to rounding (not so for pivots beyond 2^1022 or below 2^-1024 in magnitude).
+    reciprocals_normal: bool,
     factored: bool,
 }
 
 impl BandedMatrix {
     /// An all-zero `n`×`n` matrix with `kl` sub- and `ku` super-diagonals (each clamped to
     /// `n − 1`, so `new(n, n - 1, n - 1)` is a dense matrix). O(n·(2·kl + ku + 1)).
+    #[inline]
     pub fn new(n: usize, kl: usize, ku: usize) -> Self {
+        if n == 0 {
+            // The empty matrix (a placeholder while a matrix is moved out): nothing to allocate.
+            return BandedMatrix {
+                n: 0,
+                kl: 0,
+                ku: 0,
+                ldab: 1,
+                data: Vec::new(),
+                pivots: Vec::new(),
+                column_scale: Vec::new(),
+                inverse_diagonal: Vec::new(),
+                reciprocals_normal: true,
+                factored: false,
+            };
+        }
+        Self::allocate(n, kl, ku)
+    }
+
+    fn allocate(n: usize, kl: usize, ku: usize) -> Self {
         let kl = kl.min(n.saturating_sub(1));
         let ku = ku.min(n.saturating_sub(1));
         let ldab = 2 * kl + ku + 1;
@@ -349,6 +380,8 @@ impl BandedMatrix {
             data: vec![0.0; size],
             pivots: (0..n).collect(),
             column_scale: vec![0.0; n],
+            inverse_diagonal: vec![0.0; n],
+            reciprocals_normal: true,
             factored: false,
         }
     }
@@ -380,11 +413,6 @@ impl BandedMatrix {
         self.factored = false;
     }
 
-    /// Whether (row, col) lies in the band (and in the matrix).
-    fn in_band(&self, row: usize, col: usize) -> bool {
-        row < self.n && col < self.n && row <= col + self.kl && col <= row + self.ku
-    }
-
     /// Storage index of (row, col); requires `col <= row + kl + ku` and `row <= col + kl`.
     #[inline]
     fn index(&self, row: usize, col: usize) -> usize {
@@ -401,17 +429,21 @@ impl BandedMatrix {
     ///
     /// If the matrix is factored (its storage holds the LU factors): call
     /// [`clear`](Self::clear) first.
+    #[inline]
     pub fn add(&mut self, row: usize, col: usize, value: f64) -> Result<(), BandedError> {
-        assert!(
-            !self.factored,
-            "BandedMatrix::add on a factored matrix; call clear() before assembling again"
-        );
-        if !self.in_band(row, col) {
-            return Err(BandedError::OutsideBand { row, col });
+        if self.factored {
+            added_to_factored();
         }
-        let k = self.index(row, col);
-        self.data[k] += value;
-        Ok(())
+        // In the band: row <= col + kl and col <= row + ku, i.e. the offset from the top
+        // super-diagonal, row + ku - col, lies in 0..=kl + ku (and wraps around otherwise).
+        if row < self.n && col < self.n {
+            let offset = (row + self.ku).wrapping_sub(col);
+            if offset <= self.kl + self.ku {
+                self.data[col * self.ldab + self.kl + offset] += value;
+                return Ok(());
+            }
+        }
+        Err(BandedError::OutsideBand { row, col })
     }
 
     /// Entry (row, col) of A, 0 outside the band. O(1).
@@ -478,79 +510,229 @@ impl BandedMatrix {
     }
 
     fn factor_in_place(&mut self) -> Result<(), BandedError> {
-        let (n, kl, ku, ldab) = (self.n, self.kl, self.ku, self.ldab);
-        let kv = kl + ku;
+        self.scan_columns()?;
+        self.reciprocals_normal = true;
+        // Elimination, with the common small lower bandwidths compiled for their fixed size
+        // (the multipliers and each column's update then live in registers, unrolled).
+        match self.kl {
+            0 => self.eliminate::<0>(),
+            1 => self.eliminate::<1>(),
+            2 => self.eliminate::<2>(),
+            3 => self.eliminate::<3>(),
+            4 => self.eliminate::<4>(),
+            5 => self.eliminate::<5>(),
+            6 => self.eliminate::<6>(),
+            7 => self.eliminate::<7>(),
+            8 => self.eliminate::<8>(),
+            _ => {
+                let mut ju = 0;
+                (0..self.n).try_for_each(|j| self.step(j, &mut ju))
+            }
+        }
+    }
 
-        // Column scales of A (the fill-in rows 0..kl are still zero), and non-finite entries.
+    /// The column scales of A (the fill-in rows 0..kl are still zero), and the first
+    /// non-finite entry, column by column.
+    fn scan_columns(&mut self) -> Result<(), BandedError> {
+        let kl = self.kl;
         for (j, (column, scale)) in self
             .data
-            .chunks_exact(ldab)
+            .chunks_exact(self.ldab)
             .zip(self.column_scale.iter_mut())
             .enumerate()
         {
-            let mut largest = 0.0f64;
-            for &value in &column[kl..] {
-                if !value.is_finite() {
-                    return Err(BandedError::Singular {
-                        column: j,
-                        pivot: value,
-                    });
+            let column = &column[kl..];
+            // Branch-free over the column, four lanes so that it vectorises (a NaN magnitude
+            // never compares greater; `finite` catches it and the infinities).
+            let mut lanes = [0.0f64; 4];
+            let mut finite = [true; 4];
+            let chunks = column.chunks_exact(4);
+            let rest = chunks.remainder();
+            for chunk in chunks {
+                for k in 0..4 {
+                    let magnitude = chunk[k].abs();
+                    lanes[k] = if magnitude > lanes[k] {
+                        magnitude
+                    } else {
+                        lanes[k]
+                    };
+                    finite[k] &= magnitude <= f64::MAX;
                 }
-                largest = largest.max(value.abs());
+            }
+            for (k, v) in rest.iter().enumerate() {
+                let magnitude = v.abs();
+                lanes[k] = if magnitude > lanes[k] {
+                    magnitude
+                } else {
+                    lanes[k]
+                };
+                finite[k] &= magnitude <= f64::MAX;
+            }
+            let largest = lanes.iter().fold(0.0f64, |m, &x| if x > m { x } else { m });
+            let finite = finite.iter().all(|&f| f);
+            if !finite {
+                let value = *column
+                    .iter()
+                    .find(|v| !v.is_finite())
+                    .expect("a non-finite entry");
+                return Err(BandedError::Singular {
+                    column: j,
+                    pivot: value,
+                });
             }
             *scale = largest;
         }
+        Ok(())
+    }
 
-        // `ju`: the last column that row interchanges so far have brought into U's band.
+    /// All elimination steps for `kl == KL`: the fixed-size step wherever a full set of KL
+    /// multipliers exists, the general one for the last KL columns.
+    fn eliminate<const KL: usize>(&mut self) -> Result<(), BandedError> {
+        debug_assert_eq!(self.kl, KL);
+        let n = self.n;
+        let full = n.saturating_sub(KL);
         let mut ju = 0;
-        for j in 0..n {
-            let km = kl.min(n - 1 - j);
-            let diagonal = j * ldab + kv;
+        for j in 0..full {
+            self.step_fixed::<KL>(j, &mut ju)?;
+        }
+        for j in full..n {
+            self.step(j, &mut ju)?;
+        }
+        Ok(())
+    }
 
-            // Pivot: largest magnitude among rows j..=j+km of column j (a NaN is taken).
-            let mut jp = 0;
-            let mut largest = self.data[diagonal].abs();
-            for r in 1..=km {
-                let magnitude = self.data[diagonal + r].abs();
-                if magnitude > largest || magnitude.is_nan() {
-                    largest = magnitude;
-                    jp = r;
-                }
-            }
-            let pivot = self.data[diagonal + jp];
-            if pivot == 0.0
-                || !pivot.is_finite()
-                || largest < RELATIVE_PIVOT_TOLERANCE * self.column_scale[j]
-            {
-                return Err(BandedError::Singular { column: j, pivot });
-            }
-            self.pivots[j] = j + jp;
-            ju = ju.max((j + ku + jp).min(n - 1));
+    /// Elimination step `j` when rows j..=j+KL all exist (j + KL < n), `KL == kl`: the same
+    /// arithmetic, in the same order, as [`step`](Self::step).
+    #[inline(always)]
+    fn step_fixed<const KL: usize>(&mut self, j: usize, ju: &mut usize) -> Result<(), BandedError> {
+        let (n, ku, ldab) = (self.n, self.ku, self.ldab);
+        let kv = KL + ku;
+        let diagonal = j * ldab + kv;
+        let (left, right) = self.data.split_at_mut((j + 1) * ldab);
+        // Column j from the diagonal down: exactly KL entries below it in storage.
+        let (head, below) = left.split_at_mut(diagonal + 1);
+        let below: &mut [f64; KL] = below.try_into().expect("KL entries below the diagonal");
+        let d = head[diagonal];
 
-            // Swap rows j and j + jp over columns j..=ju.
-            if jp != 0 {
-                for c in j..=ju {
-                    let k = c * ldab + kv + j - c;
-                    self.data.swap(k, k + jp);
-                }
+        // Pivot: largest magnitude among rows j..=j+KL of column j (a NaN is taken).
+        let mut jp = 0;
+        let mut largest = d.abs();
+        for (r, value) in below.iter().enumerate() {
+            let magnitude = value.abs();
+            if magnitude > largest || magnitude.is_nan() {
+                largest = magnitude;
+                jp = r + 1;
             }
+        }
+        let pivot = if jp == 0 { d } else { below[jp - 1] };
+        if pivot == 0.0
+            || !pivot.is_finite()
+            || largest < RELATIVE_PIVOT_TOLERANCE * self.column_scale[j]
+        {
+            return Err(BandedError::Singular { column: j, pivot });
+        }
+        self.pivots[j] = j + jp;
+        self.inverse_diagonal[j] = 1.0 / pivot;
+        self.reciprocals_normal &= self.inverse_diagonal[j].is_normal();
+        *ju = (*ju).max((j + ku + jp).min(n - 1));
 
-            if km > 0 {
-                let (left, right) = self.data.split_at_mut((j + 1) * ldab);
-                let multipliers = &mut left[diagonal + 1..=diagonal + km];
-                for m in multipliers.iter_mut() {
-                    *m /= pivot;
+        // Swap rows j and j + jp over columns j..=ju.
+        if jp != 0 {
+            std::mem::swap(&mut head[diagonal], &mut below[jp - 1]);
+            for c in j + 1..=*ju {
+                let k = (c - j - 1) * ldab + kv + j - c;
+                right.swap(k, k + jp);
+            }
+        }
+
+        if KL > 0 {
+            for m in below.iter_mut() {
+                *m /= pivot;
+            }
+            let multipliers = *below;
+            // Rank-1 update of rows j+1..=j+KL, columns j+1..=ju; row j of column c sits at
+            // (c - j - 1) (ldab - 1) + kv - 1 in `right` (which starts at column j + 1).
+            let mut k = kv - 1;
+            for _ in j + 1..=*ju {
+                let u = right[k];
+                if u != 0.0 {
+                    let rows: &mut [f64; KL] = (&mut right[k + 1..k + 1 + KL])
+                        .try_into()
+                        .expect("KL rows below row j");
+                    for (a, &m) in rows.iter_mut().zip(&multipliers) {
+                        *a -= m * u;
+                    }
                 }
-                let multipliers = &*multipliers;
-                // Rank-1 update of rows j+1..=j+km, columns j+1..=ju.
-                for c in j + 1..=ju {
-                    // Row j of column c, relative to the start of `right` (column j + 1).
-                    let k = (c - j - 1) * ldab + kv + j - c;
-                    let u = right[k];
-                    if u != 0.0 {
-                        for (a, &m) in right[k + 1..=k + km].iter_mut().zip(multipliers) {
-                            *a -= m * u;
-                        }
+                k += ldab - 1;
+            }
+        }
+        Ok(())
+    }
+
+    /// The factorisation by the general step alone (what the fixed-size paths must equal).
+    #[cfg(test)]
+    fn factor_general(&mut self) -> Result<(), BandedError> {
+        self.scan_columns()?;
+        self.reciprocals_normal = true;
+        let mut ju = 0;
+        (0..self.n).try_for_each(|j| self.step(j, &mut ju))?;
+        self.factored = true;
+        Ok(())
+    }
+
+    /// Elimination step `j` of `dgbtf2`, any bandwidth: pivot search among the (at most kl)
+    /// rows below the diagonal, row swap over columns j..=ju, multipliers, rank-1 update.
+    fn step(&mut self, j: usize, ju: &mut usize) -> Result<(), BandedError> {
+        let (n, kl, ku, ldab) = (self.n, self.kl, self.ku, self.ldab);
+        let kv = kl + ku;
+        let km = kl.min(n - 1 - j);
+        let diagonal = j * ldab + kv;
+
+        // Pivot: largest magnitude among rows j..=j+km of column j (a NaN is taken).
+        let mut jp = 0;
+        let mut largest = self.data[diagonal].abs();
+        for r in 1..=km {
+            let magnitude = self.data[diagonal + r].abs();
+            if magnitude > largest || magnitude.is_nan() {
+                largest = magnitude;
+                jp = r;
+            }
+        }
+        let pivot = self.data[diagonal + jp];
+        if pivot == 0.0
+            || !pivot.is_finite()
+            || largest < RELATIVE_PIVOT_TOLERANCE * self.column_scale[j]
+        {
+            return Err(BandedError::Singular { column: j, pivot });
+        }
+        self.pivots[j] = j + jp;
+        self.inverse_diagonal[j] = 1.0 / pivot;
+        self.reciprocals_normal &= self.inverse_diagonal[j].is_normal();
+        *ju = (*ju).max((j + ku + jp).min(n - 1));
+
+        // Swap rows j and j + jp over columns j..=ju.
+        if jp != 0 {
+            for c in j..=*ju {
+                let k = c * ldab + kv + j - c;
+                self.data.swap(k, k + jp);
+            }
+        }
+
+        if km > 0 {
+            let (left, right) = self.data.split_at_mut((j + 1) * ldab);
+            let multipliers = &mut left[diagonal + 1..=diagonal + km];
+            for m in multipliers.iter_mut() {
+                *m /= pivot;
+            }
+            let multipliers = &*multipliers;
+            // Rank-1 update of rows j+1..=j+km, columns j+1..=ju.
+            for c in j + 1..=*ju {
+                // Row j of column c, relative to the start of `right` (column j + 1).
+                let k = (c - j - 1) * ldab + kv + j - c;
+                let u = right[k];
+                if u != 0.0 {
+                    for (a, &m) in right[k + 1..=k + km].iter_mut().zip(multipliers) {
+                        *a -= m * u;
                     }
                 }
             }
@@ -573,39 +755,139 @@ impl BandedMatrix {
 
     /// Solve A·x = b with the factors: `rhs` holds b on entry and x on return (LAPACK
     /// `dgbtrs`, no transpose): forward substitution with L, applying the row interchanges
-    /// as they come, then back substitution with U. O(n·(2·kl + ku)), no allocation; the
-    /// factors are not changed, so any number of right-hand sides can follow.
+    /// as they come, then back substitution with U, multiplying by the reciprocals of U's
+    /// diagonal that [`factor`](Self::factor) stored (dividing instead if one of them is not a
+    /// normal number). O(n·(2·kl + ku)), no allocation; the factors are not changed, so any
+    /// number of right-hand sides can follow.
     ///
     /// Errors with [`BandedError::NotFactored`] before a successful [`factor`](Self::factor)
     /// and [`BandedError::DimensionMismatch`] unless `rhs.len() == n`.
     pub fn solve(&self, rhs: &mut [f64]) -> Result<(), BandedError> {
         self.check_solvable(rhs)?;
+        // Small bandwidths are compiled for their fixed size: the rows that a step updates
+        // then stay in registers from one step to the next instead of going through memory
+        // (whose sliding, overlapping loads and stores would stall). Same operations, same
+        // order as the general loops.
+        match self.kl {
+            0 => {}
+            1 => self.forward_fixed::<1>(rhs),
+            2 => self.forward_fixed::<2>(rhs),
+            3 => self.forward_fixed::<3>(rhs),
+            4 => self.forward_fixed::<4>(rhs),
+            5 => self.forward_fixed::<5>(rhs),
+            6 => self.forward_fixed::<6>(rhs),
+            7 => self.forward_fixed::<7>(rhs),
+            8 => self.forward_fixed::<8>(rhs),
+            _ => self.forward(rhs, 0),
+        }
+        match self.kl + self.ku {
+            1 => self.backward_fixed::<1>(rhs),
+            2 => self.backward_fixed::<2>(rhs),
+            3 => self.backward_fixed::<3>(rhs),
+            4 => self.backward_fixed::<4>(rhs),
+            5 => self.backward_fixed::<5>(rhs),
+            6 => self.backward_fixed::<6>(rhs),
+            7 => self.backward_fixed::<7>(rhs),
+            8 => self.backward_fixed::<8>(rhs),
+            9 => self.backward_fixed::<9>(rhs),
+            10 => self.backward_fixed::<10>(rhs),
+            11 => self.backward_fixed::<11>(rhs),
+            12 => self.backward_fixed::<12>(rhs),
+            13 => self.backward_fixed::<13>(rhs),
+            14 => self.backward_fixed::<14>(rhs),
+            15 => self.backward_fixed::<15>(rhs),
+            16 => self.backward_fixed::<16>(rhs),
+            _ => self.backward(rhs, self.n),
+        }
+        Ok(())
+    }
+
+    /// x <- L^-1 P x, steps `from..n - 1` (LAPACK `dgbtrs`), any kl.
+    fn forward(&self, rhs: &mut [f64], from: usize) {
         let (n, kl, ldab) = (self.n, self.kl, self.ldab);
         let kv = kl + self.ku;
-
-        // L: x <- L^-1 P x, one column at a time.
-        if kl > 0 {
-            for j in 0..n.saturating_sub(1) {
-                let lm = kl.min(n - 1 - j);
-                let p = self.pivots[j];
-                if p != j {
-                    rhs.swap(j, p);
-                }
-                let t = rhs[j];
-                if t != 0.0 {
-                    let diagonal = j * ldab + kv;
-                    let multipliers = &self.data[diagonal + 1..=diagonal + lm];
-                    for (b, &m) in rhs[j + 1..=j + lm].iter_mut().zip(multipliers) {
-                        *b -= m * t;
-                    }
+        for j in from..n.saturating_sub(1) {
+            let lm = kl.min(n - 1 - j);
+            let p = self.pivots[j];
+            if p != j {
+                rhs.swap(j, p);
+            }
+            let t = rhs[j];
+            if t != 0.0 {
+                let diagonal = j * ldab + kv;
+                let multipliers = &self.data[diagonal + 1..=diagonal + lm];
+                for (b, &m) in rhs[j + 1..=j + lm].iter_mut().zip(multipliers) {
+                    *b -= m * t;
                 }
             }
         }
+    }
 
-        // U (upper bandwidth kv): column-oriented back substitution.
-        for j in (0..n).rev() {
+    /// [`forward`](Self::forward) for `kl == KL`: the entries j..=j+KL that step j works on
+    /// are carried in registers (`current`, `window`); the last KL steps are general.
+    fn forward_fixed<const KL: usize>(&self, rhs: &mut [f64]) {
+        let n = self.n;
+        let ldab = self.ldab;
+        let kv = KL + self.ku;
+        if n <= KL + 1 {
+            return self.forward(rhs, 0);
+        }
+        let mut current = rhs[0];
+        let mut window: [f64; KL] = std::array::from_fn(|r| rhs[1 + r]);
+        // Steps j with a full window whose next entry j + KL + 1 exists.
+        for j in 0..n - KL - 1 {
+            let p = self.pivots[j];
+            if p != j {
+                // `window` is only ever indexed by constants, so that it stays in registers.
+                for (r, w) in window.iter_mut().enumerate() {
+                    if p == j + 1 + r {
+                        std::mem::swap(&mut current, w);
+                    }
+                }
+            }
+            rhs[j] = current;
+            let t = current;
+            if t != 0.0 {
+                let diagonal = j * ldab + kv;
+                let multipliers: &[f64; KL] = self.data[diagonal + 1..diagonal + 1 + KL]
+                    .try_into()
+                    .expect("KL multipliers");
+                for (b, &m) in window.iter_mut().zip(multipliers) {
+                    *b -= m * t;
+                }
+            }
+            let next = rhs[j + KL + 1];
+            current = window[0];
+            window = std::array::from_fn(|r| if r + 1 < KL { window[r + 1] } else { next });
+        }
+        let j = n - KL - 1;
+        rhs[j] = current;
+        for (r, &w) in window.iter().enumerate() {
+            rhs[j + 1 + r] = w;
+        }
+        self.forward(rhs, j);
+    }
+
+    /// value / U(j, j): a multiplication by the stored reciprocal (shorter than a division on
+    /// the chain from one step of the back substitution to the next), unless a reciprocal is
+    /// not a normal number.
+    #[inline(always)]
+    fn divide(&self, value: f64, j: usize) -> f64 {
+        if self.reciprocals_normal {
+            value * self.inverse_diagonal[j]
+        } else {
+            value / self.data[j * self.ldab + self.kl + self.ku]
+        }
+    }
+
+    /// U x = y by column-oriented back substitution (upper bandwidth kv = kl + ku), for the
+    /// rows `0..top` (the rows from `top` on are solved, and their columns applied).
+    fn backward(&self, rhs: &mut [f64], top: usize) {
+        let ldab = self.ldab;
+        let kv = self.kl + self.ku;
+        for j in (0..top).rev() {
             let diagonal = j * ldab + kv;
-            let t = rhs[j] / self.data[diagonal];
+            let t = self.divide(rhs[j], j);
             rhs[j] = t;
             if t != 0.0 {
                 let i0 = j.saturating_sub(kv);
@@ -615,7 +897,41 @@ impl BandedMatrix {
                 }
             }
         }
-        Ok(())
+    }
+
+    /// [`backward`](Self::backward) for `kl + ku == KV`: the entries j-KV..=j that step j
+    /// works on are carried in registers; the first KV + 1 rows are general.
+    fn backward_fixed<const KV: usize>(&self, rhs: &mut [f64]) {
+        let n = self.n;
+        let ldab = self.ldab;
+        if n <= KV + 1 {
+            return self.backward(rhs, n);
+        }
+        // window[k] holds entry j - 1 - k.
+        let mut current = rhs[n - 1];
+        let mut window: [f64; KV] = std::array::from_fn(|k| rhs[n - 2 - k]);
+        for j in (KV + 1..n).rev() {
+            let diagonal = j * ldab + KV;
+            let t = self.divide(current, j);
+            rhs[j] = t;
+            if t != 0.0 {
+                // column[KV - 1 - k] = U(j - 1 - k, j)
+                let column: &[f64; KV] = self.data[diagonal - KV..diagonal]
+                    .try_into()
+                    .expect("KV entries above the diagonal");
+                for (k, w) in window.iter_mut().enumerate() {
+                    *w -= column[KV - 1 - k] * t;
+                }
+            }
+            let next = rhs[j - 1 - KV];
+            current = window[0];
+            window = std::array::from_fn(|k| if k + 1 < KV { window[k + 1] } else { next });
+        }
+        rhs[KV] = current;
+        for (k, &w) in window.iter().enumerate() {
+            rhs[KV - 1 - k] = w;
+        }
+        self.backward(rhs, KV + 1);
     }
 
     /// Solve Aᵀ·x = b with the factors: `rhs` holds b on entry and x on return (LAPACK
@@ -841,6 +1157,69 @@ mod tests {
                         "n={n} kl={kl} ku={ku}: transpose differs by {err:e}"
                     );
                 }
+            }
+        }
+    }
+
+    /// The fixed-size elimination and substitution paths (kl <= 8, kl + ku <= 16) do the
+    /// same operations in the same order as the general ones: identical bits.
+    #[test]
+    fn fixed_size_paths_equal_the_general_ones() {
+        let mut rng = Lcg(4242);
+        for kl in 0..=9 {
+            for ku in 0..=9 {
+                for n in [1, 2, kl + 1, kl + 2, kl + ku + 2, 3 * (kl + ku) + 5, 40] {
+                    let (mut a, _) = random_banded(n, kl, ku, &mut rng);
+                    let mut reference = a.clone();
+                    let fixed = a.factor();
+                    let general = reference.factor_general();
+                    assert_eq!(fixed.is_ok(), general.is_ok(), "n={n} kl={kl} ku={ku}");
+                    if fixed.is_err() {
+                        continue;
+                    }
+                    assert_eq!(a.pivots, reference.pivots, "n={n} kl={kl} ku={ku}");
+                    let same = |x: &[f64], y: &[f64]| {
+                        x.iter().zip(y).all(|(p, q)| p.to_bits() == q.to_bits())
+                    };
+                    assert!(same(&a.data, &reference.data), "n={n} kl={kl} ku={ku}");
+                    let b: Vec<f64> = (0..n).map(|_| rng.uniform()).collect();
+                    let mut x = b.clone();
+                    a.solve(&mut x).unwrap();
+                    let mut y = b.clone();
+                    reference.forward(&mut y, 0);
+                    reference.backward(&mut y, n);
+                    assert!(same(&x, &y), "n={n} kl={kl} ku={ku}: {x:?} vs {y:?}");
+                }
+            }
+        }
+    }
+
+    /// Pivots near the top of the range have subnormal reciprocals: the back substitution then
+    /// divides, and stays accurate.
+    #[test]
+    fn huge_pivots_are_divided_by() {
+        let n = 12;
+        for kl in [1, 2, 9] {
+            let mut a = BandedMatrix::new(n, kl, 1);
+            for i in 0..n {
+                a.add(i, i, 1e308).unwrap();
+                if i + 1 < n {
+                    a.add(i, i + 1, 2e307).unwrap();
+                    a.add(i + 1, i, 3e307).unwrap();
+                }
+            }
+            a.factor().unwrap();
+            assert!(!a.reciprocals_normal);
+            let mut x: Vec<f64> = (0..n)
+                .map(|i| {
+                    let lower = if i > 0 { 3e307 } else { 0.0 };
+                    let upper = if i + 1 < n { 2e307 } else { 0.0 };
+                    lower + 1e308 + upper
+                })
+                .collect();
+            a.solve(&mut x).unwrap();
+            for v in &x {
+                assert!((v - 1.0).abs() < 1e-14, "kl = {kl}: {x:?}");
             }
         }
     }

@@ -46,7 +46,7 @@ pub enum ElementError {
         tolerance: f64,
         max_iterations: usize,
     },
-    /// The inputs are finite but the forces overflow double precision.
+    /// The inputs are finite but the forces or the stiffness overflow double precision.
     Overflow { name: &'static str, value: f64 },
     /// Newton did not converge.
     NoConvergence {
@@ -92,7 +92,7 @@ impl std::fmt::Display for ElementError {
             ),
             ElementError::Overflow { name, value } => write!(
                 f,
-                "the inputs give {name} = {value}: the forces overflow double precision"
+                "the inputs give {name} = {value}: the solution overflows double precision"
             ),
             ElementError::NoConvergence {
                 iterations,
@@ -141,12 +141,12 @@ pub struct ElementSolution {
 impl ElementSolution {
     /// Fairlead tension T_fair = sqrt(H^2 + V^2) [N].
     pub fn fairlead_tension(&self) -> f64 {
-        self.H.hypot(self.V)
+        catenary::norm(self.H, self.V)
     }
 
     /// Anchor tension T_anch = sqrt(H_A^2 + V_A^2) [N].
     pub fn anchor_tension(&self) -> f64 {
-        self.HA.hypot(self.VA)
+        catenary::norm(self.HA, self.VA)
     }
 }
 
@@ -239,7 +239,8 @@ pub fn solve(
     newton(l, h, p, start, options)
 }
 
-/// A solution whose forces overflow double precision is an error, never a result.
+/// A solution whose forces or stiffness overflow double precision is an error, never a
+/// result. The one infinity allowed is the documented dV/dh of a line lying flat on the seabed.
 fn representable(s: ElementSolution) -> Result<ElementSolution, ElementError> {
     for (name, value) in [
         ("H", s.H),
@@ -249,6 +250,25 @@ fn representable(s: ElementSolution) -> Result<ElementSolution, ElementError> {
         ("LB", s.LB),
     ] {
         if !value.is_finite() {
+            return Err(ElementError::Overflow { name, value });
+        }
+    }
+    let flat = s.V == 0.0
+        && matches!(
+            s.regime,
+            Regime::SeabedContact
+                | Regime::SeabedFrictionAnchorTensioned
+                | Regime::SeabedFrictionAnchorSlack
+        );
+    let [[k_ll, k_lh], [k_hl, k_hh]] = s.stiffness;
+    for (name, value) in [
+        ("stiffness dH/dl", k_ll),
+        ("stiffness dH/dh", k_lh),
+        ("stiffness dV/dl", k_hl),
+        ("stiffness dV/dh", k_hh),
+    ] {
+        let allowed = flat && name == "stiffness dV/dh" && value == f64::INFINITY;
+        if !value.is_finite() && !allowed {
             return Err(ElementError::Overflow { name, value });
         }
     }
@@ -303,15 +323,37 @@ fn finish(
     }
 }
 
-/// Inverse of a 2x2 matrix; `None` if singular.
+/// Inverse of a 2x2 matrix; `None` if it is singular or its inverse is not representable.
+/// When the determinant over- or underflows (the flexibility of a very soft line has entries
+/// ~ L/EA, up to 1e300 and more) the matrix is scaled by its largest entry first: unscaled, an
+/// infinite determinant makes the inverse exactly zero, a zero Newton step, which would pass
+/// for convergence at any forces.
 fn invert(m: [[f64; 2]; 2]) -> Option<[[f64; 2]; 2]> {
+    let adjugate = |a: [[f64; 2]; 2]| [[a[1][1], -a[0][1]], [-a[1][0], a[0][0]]];
     let det = m[0][0] * m[1][1] - m[0][1] * m[1][0];
     let r = 1.0 / det;
-    if det == 0.0 || !r.is_finite() {
-        return None;
-    }
-    Some([[m[1][1] * r, -m[0][1] * r], [-m[1][0] * r, m[0][0] * r]])
+    let inverse = if det.is_normal() && r.is_normal() {
+        adjugate(m).map(|row| row.map(|x| x * r))
+    } else {
+        let s = m.iter().flatten().fold(0.0f64, |a, x| a.max(x.abs()));
+        if !(s > 0.0 && s.is_finite()) {
+            return None;
+        }
+        let a = m.map(|row| row.map(|x| x / s));
+        let det = a[0][0] * a[1][1] - a[0][1] * a[1][0];
+        if det == 0.0 || !det.is_finite() {
+            return None;
+        }
+        adjugate(a).map(|row| row.map(|x| x / det / s))
+    };
+    let usable = inverse.iter().flatten().all(|x| x.is_finite())
+        && inverse.iter().flatten().any(|&x| x != 0.0);
+    usable.then_some(inverse)
 }
+
+/// The largest Newton correction (relative to the forces) that counts as rounding noise:
+/// a larger one means the iterate is not yet near a solution, whatever the rounding level.
+const NOISE_CAP: f64 = 1e-2;
 
 /// Damped Newton on (H, V): each step solves the flexibility system, keeps H > 0 (and V > 0
 /// when the line can rest on the seabed), and backtracks until the span error shrinks.
@@ -326,7 +368,8 @@ fn newton(
     if p.contact_possible() && V <= 0.0 {
         V = initial_guess(l, h, p).1;
     }
-    let mut sp = catenary::spans(H, V, p);
+    let line = catenary::Prepared::new(p);
+    let mut sp = line.spans(H, V);
     let mut residual = f64::INFINITY;
     let rounding_floor = 8.0 * f64::EPSILON * (l + h.abs() + p.L); // [m]
     let mut iterations = 0;
@@ -338,7 +381,15 @@ fn newton(
         };
         let dH = -(K[0][0] * rl + K[0][1] * rh);
         let dV = -(K[1][0] * rl + K[1][1] * rh);
-        let force_scale = V.abs().max((V - p.W * p.L).abs()).max(H);
+        // max(|V|, |V_A|, H), V_A the anchor's vertical force: 0 for a line resting on the
+        // seabed, whose V - W L (the weight of the part on the seabed) may dwarf V and H.
+        let WL = p.W * p.L;
+        let VA = if p.contact_possible() && V < WL {
+            0.0
+        } else {
+            V - WL
+        };
+        let force_scale = V.abs().max(VA.abs()).max(H);
         residual = (dH.abs() / H).max(dV.abs() / force_scale);
         if !residual.is_finite() {
             break;
@@ -346,11 +397,17 @@ fn newton(
         // Converged when the correction is below tolerance, or below the rounding level: the
         // spans carry rounding errors of a few ulps, which the stiffness turns into force
         // errors; an ill-conditioned line (stiff and nearly straight) cannot be defined better.
+        // That level is only meaningful near a solution: far from one (a correction of 1 % of
+        // the forces or more) the iterate's stiffness and force scale say nothing about it.
         let kmax = K.iter().flatten().fold(0.0f64, |m, k| m.max(k.abs()));
-        let noise = rounding_floor * kmax / force_scale;
+        let noise = (rounding_floor * kmax / force_scale).min(NOISE_CAP);
         if residual <= options.tolerance.max(noise) {
+            // The last correction is applied unless it leaves the domain: H > 0, and V > 0
+            // where the line may rest on the seabed (Eqs. 8 need 0 < V <= W L; a negative V
+            // would put more than L on the seabed).
             let (H1, V1) = (H + dH, V + dV);
-            let (H, V) = if H1 > 0.0 { (H1, V1) } else { (H, V) };
+            let inside = H1 > 0.0 && !(p.contact_possible() && V1 <= 0.0);
+            let (H, V) = if inside { (H1, V1) } else { (H, V) };
             return representable(finish(H, V, p, K, iteration, residual));
         }
         // Keep H > 0 (at most a tenfold decrease per step), and V > 0 where the line may
@@ -371,7 +428,7 @@ fn newton(
         let mut accepted = false;
         for _ in 0..40 {
             let (Ht, Vt) = (H + alpha * dH, V + alpha * dV);
-            let trial = catenary::spans(Ht, Vt, p);
+            let trial = line.spans(Ht, Vt);
             let (tl, th) = (trial.l - l, trial.h - h);
             let tH = K[0][0] * tl + K[0][1] * th;
             let tV = K[1][0] * tl + K[1][1] * th;

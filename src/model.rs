@@ -409,6 +409,27 @@ fn convert_node(
             });
         }
     }
+    // The parser takes finite numbers only, but a `repeat` copy (x cos a + y sin a) of values
+    // near f64::MAX can overflow.
+    let given_forces = ["FX", "FY", "FZ"]
+        .into_iter()
+        .zip(force)
+        .filter_map(|(name, f)| f.map(|f| (name, f)));
+    for (name, value) in ["X", "Y", "Z"]
+        .into_iter()
+        .zip(position)
+        .chain(given_forces)
+    {
+        if !value.is_finite() {
+            return Err(ModelError::BadNode {
+                node: n.id,
+                message: format!(
+                    "{name} must be finite, got {value} (a `repeat` copy of a value near \
+                     1.8e308 overflows)"
+                ),
+            });
+        }
+    }
     for (name, value) in [("M", n.mass), ("B", n.displaced_volume)] {
         if !value.is_finite() {
             return Err(ModelError::BadNode {
