@@ -2,6 +2,7 @@
 mod cli;
 mod element_properties;
 mod element_reference;
+mod fuzz_corpus;
 mod stiffness;
 mod stress;
 mod system_properties;
