@@ -575,7 +575,7 @@ impl Equilibrium {
         // The last element force change of a Newton correction at the rounding floor [-].
         let mut floor_change = f64::INFINITY;
         let outcome = loop {
-            let (residual, worst) = self.residual_norm(&eval);
+            let (residual, _) = self.residual_norm(&eval);
             let floor = eval.rounding_floor / eval.force_scale;
             let mut step_ready = false;
             if residual <= settings.tolerance.max(floor) {
@@ -611,14 +611,7 @@ impl Equilibrium {
                 }
             }
             if iterations >= settings.max_iterations {
-                break Err(self.diagnose(
-                    &eval,
-                    SolveError::NoConvergence {
-                        iterations,
-                        residual,
-                        worst,
-                    },
-                ));
+                break Err(self.no_convergence(&eval, iterations));
             }
             iterations += 1;
             if !step_ready {
@@ -665,15 +658,7 @@ impl Equilibrium {
                 if let Some(e) = last_error {
                     break Err(self.diagnose(&eval, e));
                 }
-                let (residual, worst) = self.residual_norm(&eval);
-                break Err(self.diagnose(
-                    &eval,
-                    SolveError::NoConvergence {
-                        iterations,
-                        residual,
-                        worst,
-                    },
-                ));
+                break Err(self.no_convergence(&eval, iterations));
             };
             x = trial;
             eval = trial_eval;
@@ -681,6 +666,20 @@ impl Equilibrium {
             self.accept(&x, &eval);
         };
         outcome
+    }
+
+    /// Why the iteration stopped at `eval` without converging: the residual and where it is
+    /// largest, unless [`diagnose`](Self::diagnose) finds a node driven onto the seabed.
+    fn no_convergence(&self, eval: &Evaluation, iterations: usize) -> SolveError {
+        let (residual, worst) = self.residual_norm(eval);
+        self.diagnose(
+            eval,
+            SolveError::NoConvergence {
+                iterations,
+                residual,
+                worst,
+            },
+        )
     }
 
     /// The Newton step at `x`: factors `jacobian` (assembled at `x` by `evaluate`;
