@@ -217,7 +217,7 @@ pub fn package(
             deflated,
         ),
         (
-            "resources/build.txt".to_string(),
+            format!("resources/{}", msqs::fmi::variables::BUILD_OPTIONS_FILE),
             build.as_bytes(),
             deflated,
         ),

@@ -221,7 +221,7 @@ pub fn load_resources(directory: &Path) -> Result<(String, Deck, BuildOptions), 
         let path = directory.join(name);
         std::fs::read_to_string(&path).map_err(|e| format!("cannot read {}: {e}", path.display()))
     };
-    let options = BuildOptions::from_text(&read("build.txt")?)?;
+    let options = BuildOptions::from_text(&read(variables::BUILD_OPTIONS_FILE)?)?;
     let text = read(&options.deck_file)?;
     let parsed = deck::parse(&text).map_err(|e| format!("{}: {e}", options.deck_file))?;
     Ok((text, parsed.deck, options))

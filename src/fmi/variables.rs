@@ -38,6 +38,9 @@ impl InputMode {
     }
 }
 
+/// The file in the FMU's resources/ that holds the [`BuildOptions`] (`BuildOptions::to_text`).
+pub const BUILD_OPTIONS_FILE: &str = "build.txt";
+
 /// What `fmu-build` was told, stored in the FMU's resources next to the deck.
 #[derive(Debug, Clone, PartialEq)]
 pub struct BuildOptions {

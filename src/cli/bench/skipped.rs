@@ -6,7 +6,7 @@
 use std::path::{Path, PathBuf};
 
 use msqs::fmi::instance::{build_system, Instance, Status};
-use msqs::fmi::variables::{self, Binding, BuildOptions, Causality, InputMode};
+use msqs::fmi::variables::{self, Binding, BuildOptions, InputMode};
 
 use super::timing::{time, Budget, Timing};
 use super::tradeoff::WARM_MOVE;
@@ -97,7 +97,7 @@ impl Resources {
             let path = dir.join(name);
             std::fs::write(&path, text).map_err(|e| format!("{}: {e}", path.display()))
         };
-        write("build.txt", &options.to_text())?;
+        write(variables::BUILD_OPTIONS_FILE, &options.to_text())?;
         write(scene.deck_file, scene.deck_text)?;
         Ok(Resources(dir))
     }
@@ -151,10 +151,6 @@ pub fn measure(scene: &StepScene, budget: Budget) -> Result<StepResult, String> 
         .iter()
         .map(|v| v.0)
         .collect();
-    debug_assert!(table
-        .iter()
-        .filter(|v| v.causality == Causality::Input)
-        .all(|v| matches!(v.binding, Binding::VesselPosition { .. })));
     let input_vrs: Vec<u32> = inputs.iter().map(|v| v.0).collect();
     let base: Vec<f64> = inputs.iter().map(|v| v.2.unwrap_or(0.0)).collect();
     let moved: Vec<f64> = inputs

@@ -97,8 +97,7 @@ pub struct SceneResult {
     pub nodes: usize,
     pub elements: usize,
     pub unknowns: usize,
-    /// Reference solutions at the base and moved positions, and the chains' exact error of
-    /// the reference itself.
+    /// Chains: the reference's own error against the single catenary [-].
     pub reference_analytic_error: Option<f64>,
     pub points: Vec<Point>,
 }
@@ -106,7 +105,6 @@ pub struct SceneResult {
 fn equilibrium(scene: &Scene, tol: Tolerance) -> Equilibrium {
     let mut system = scene.system.clone();
     system.settings.tolerance = tol.outer;
-    system.settings.max_iterations = system.settings.max_iterations.max(100);
     let mut eq = Equilibrium::new(system);
     eq.set_element_options(ElementOptions {
         tolerance: tol.element,
