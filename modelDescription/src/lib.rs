@@ -34,7 +34,11 @@
 //!         causality: Causality::Output,
 //!         variability: Variability::Continuous,
 //!         initial: None,
-//!         kind: VariableKind::Real { unit: Some("N".into()), start: None },
+//!         kind: VariableKind::Real {
+//!             unit: Some("N".into()),
+//!             display_unit: Some("kN".into()),
+//!             start: None,
+//!         },
 //!     }],
 //!     model_structure: ModelStructure {
 //!         outputs: vec![Unknown { index: 1, dependencies: Some(vec![]) }],
@@ -43,11 +47,14 @@
 //!     unit_definitions: vec![Unit {
 //!         name: "N".into(),
 //!         base_unit: Some(BaseUnit { kg: 1, m: 1, s: -2, ..Default::default() }),
+//!         display_units: vec![DisplayUnit { name: "kN".into(), factor: 1e-3, offset: 0.0 }],
 //!     }],
 //!     ..Default::default()
 //! };
 //! let xml = md.to_xml();
 //! assert!(xml.contains(r#"<BaseUnit kg="1" m="1" s="-2"/>"#));
+//! assert!(xml.contains(r#"<DisplayUnit name="kN" factor="0.001"/>"#));
+//! assert!(xml.contains(r#"<Real unit="N" displayUnit="kN"/>"#));
 //! assert_eq!(ModelDescription::from_xml(&xml).unwrap(), md);
 //! assert!(md.validate().is_ok());
 //! ```
@@ -150,14 +157,33 @@ pub struct CoSimulation {
     pub provides_directional_derivative: bool,
 }
 
-/// Element `UnitDefinitions/Unit`. `DisplayUnit` children are not modelled
-/// (ignored when reading).
+/// Element `UnitDefinitions/Unit`: its optional `BaseUnit`, then its
+/// `DisplayUnit`s (the order of `fmi2Unit.xsd`).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Unit {
     /// Attribute `name`, e.g. `"N"` or `"N.m"`.
     pub name: String,
-    /// Child `BaseUnit`; `None` writes `<Unit name=".."/>`.
+    /// Child `BaseUnit`; with no display units either, `None` writes
+    /// `<Unit name=".."/>`.
     pub base_unit: Option<BaseUnit>,
+    /// Children `DisplayUnit`, written after `BaseUnit` in this order. Their
+    /// names must be unique within the unit.
+    pub display_units: Vec<DisplayUnit>,
+}
+
+/// Element `Unit/DisplayUnit`: a unit for showing values of its [`Unit`],
+/// value in display unit = `factor` * value in unit + `offset` (FMI 2.0,
+/// section 2.2.2). `factor` is written only when it is not 1 and `offset`
+/// only when it is not 0 (compared bitwise, as for [`BaseUnit`]); when
+/// reading, absent ones are 1 and 0 (the XSD defaults).
+#[derive(Debug, Clone, PartialEq)]
+pub struct DisplayUnit {
+    /// Attribute `name`, e.g. `"kN"` or `"deg"`; unique within its unit.
+    pub name: String,
+    /// Attribute `factor`; 1.0 when absent.
+    pub factor: f64,
+    /// Attribute `offset`; 0.0 when absent.
+    pub offset: f64,
 }
 
 /// Element `BaseUnit`: value in SI = `factor` * value + `offset`, with the
@@ -378,23 +404,31 @@ impl ScalarVariable {
     }
 }
 
-/// The type child of a `ScalarVariable`. Only `unit` and `start` of `Real`
-/// are modelled; other attributes (`declaredType`, `min`, `max`,
+/// The type child of a `ScalarVariable`. Modelled are `unit`, `displayUnit`
+/// and `start` of `Real`, and `min`, `max` and `start` of `Integer`; other
+/// attributes (`declaredType`, `quantity`, a Real's `min`, `max`,
 /// `nominal`, ...) are ignored when reading. `Enumeration` variables are not
 /// supported ([`ModelDescription::from_xml`] reports an error).
 #[derive(Debug, Clone, PartialEq)]
 pub enum VariableKind {
-    /// `<Real unit=".." start=".."/>`.
+    /// `<Real unit=".." displayUnit=".." start=".."/>`.
     Real {
         /// Attribute `unit`, the name of a [`Unit`].
         unit: Option<String>,
+        /// Attribute `displayUnit`, the name of one of the
+        /// [`Unit::display_units`] of `unit` (so it requires `unit`).
+        display_unit: Option<String>,
         /// Attribute `start`.
         start: Option<f64>,
     },
-    /// `<Integer start=".."/>`.
+    /// `<Integer min=".." max=".." start=".."/>`.
     Integer {
         /// Attribute `start`.
         start: Option<i32>,
+        /// Attribute `min`; with `max`, `min <= start <= max` must hold.
+        min: Option<i32>,
+        /// Attribute `max`.
+        max: Option<i32>,
     },
     /// `<Boolean start=".."/>`, written `true`/`false`.
     Boolean {
@@ -423,7 +457,7 @@ impl VariableKind {
     pub fn has_start(&self) -> bool {
         match self {
             VariableKind::Real { start, .. } => start.is_some(),
-            VariableKind::Integer { start } => start.is_some(),
+            VariableKind::Integer { start, .. } => start.is_some(),
             VariableKind::Boolean { start } => start.is_some(),
             VariableKind::String { start } => start.is_some(),
         }
@@ -486,7 +520,7 @@ impl ModelDescription {
     /// Reads a document written by [`to_xml`](Self::to_xml), or any FMI 2.0
     /// co-simulation model description: elements and attributes that are not
     /// modelled (`ModelExchange`, `TypeDefinitions`, `VendorAnnotations`,
-    /// `Derivatives`, `DisplayUnit`, `min`/`max`, ...) are ignored. Fails on
+    /// `Derivatives`, a Real's `min`/`max`, ...) are ignored. Fails on
     /// XML that is not well-formed, on a root other than
     /// `fmiModelDescription`, without `CoSimulation`, `ModelVariables` or
     /// `ModelStructure`, on a missing required attribute, on a value that

@@ -11,9 +11,9 @@ use quick_xml::events::{BytesStart, Event};
 use quick_xml::{Reader, XmlVersion};
 
 use crate::{
-    parse_f64, BaseUnit, Causality, CoSimulation, DefaultExperiment, Initial, LogCategory,
-    ModelDescription, ModelStructure, ParseError, ScalarVariable, Unit, Unknown, Variability,
-    VariableKind,
+    parse_f64, BaseUnit, Causality, CoSimulation, DefaultExperiment, DisplayUnit, Initial,
+    LogCategory, ModelDescription, ModelStructure, ParseError, ScalarVariable, Unit, Unknown,
+    Variability, VariableKind,
 };
 
 /// One element of the document.
@@ -322,9 +322,20 @@ fn read_unit(u: &Node) -> Result<Unit, ParseError> {
             })
         })
         .transpose()?;
+    let display_units = u
+        .children_named("DisplayUnit")
+        .map(|du| -> Result<_, ParseError> {
+            Ok(DisplayUnit {
+                name: du.req("name")?.to_string(),
+                factor: du.f64("factor")?.unwrap_or(1.0),
+                offset: du.f64("offset")?.unwrap_or(0.0),
+            })
+        })
+        .collect::<Result<Vec<_>, _>>()?;
     Ok(Unit {
         name: u.req("name")?.to_string(),
         base_unit,
+        display_units,
     })
 }
 
@@ -353,10 +364,13 @@ fn read_variable(v: &Node) -> Result<ScalarVariable, ParseError> {
     let kind = match t.name.as_str() {
         "Real" => VariableKind::Real {
             unit: t.string("unit"),
+            display_unit: t.string("displayUnit"),
             start: t.f64("start")?,
         },
         "Integer" => VariableKind::Integer {
             start: t.parsed("start", "an integer")?,
+            min: t.parsed("min", "an integer")?,
+            max: t.parsed("max", "an integer")?,
         },
         "Boolean" => VariableKind::Boolean {
             start: t.bool("start")?,

@@ -4,7 +4,7 @@ use std::collections::{HashMap, HashSet};
 use std::fmt;
 
 use crate::{
-    Causality, Initial, ModelDescription, ScalarVariable, Unknown, Variability, VariableKind,
+    Causality, Initial, ModelDescription, ScalarVariable, Unit, Unknown, Variability, VariableKind,
 };
 
 /// One problem found by [`ModelDescription::validate`].
@@ -20,9 +20,11 @@ pub enum ValidationError {
         /// The variable.
         variable: String,
     },
-    /// A NaN or infinite number elsewhere (`DefaultExperiment`, `BaseUnit`).
+    /// A NaN or infinite number elsewhere (`DefaultExperiment`, `BaseUnit`,
+    /// `DisplayUnit`).
     NonFiniteValue {
-        /// Where, e.g. `"DefaultExperiment stopTime"`.
+        /// Where, e.g. `"DefaultExperiment stopTime"` or
+        /// `"DisplayUnit factor of \"kN\" in unit \"N\""`.
         context: String,
     },
     /// Two variables, or two units, share a name.
@@ -74,6 +76,59 @@ pub enum ValidationError {
         variable: String,
         /// The unit it names.
         unit: String,
+    },
+    /// A Real variable has a `displayUnit` but no `unit`.
+    DisplayUnitWithoutUnit {
+        /// The variable.
+        variable: String,
+        /// The display unit it names.
+        display_unit: String,
+    },
+    /// A Real variable's `displayUnit` is not one of the `DisplayUnit`s of its
+    /// unit. (Not reported when the unit itself is undefined: that is
+    /// [`UndefinedUnit`](Self::UndefinedUnit).)
+    UndefinedDisplayUnit {
+        /// The variable.
+        variable: String,
+        /// Its unit.
+        unit: String,
+        /// The display unit it names.
+        display_unit: String,
+    },
+    /// Two `DisplayUnit`s of one unit share a name.
+    DuplicateDisplayUnit {
+        /// The unit.
+        unit: String,
+        /// The repeated display unit name.
+        display_unit: String,
+    },
+    /// A `DisplayUnit` with `factor` 0 (values in it could not be converted
+    /// back to the unit).
+    ZeroDisplayUnitFactor {
+        /// The unit.
+        unit: String,
+        /// The display unit.
+        display_unit: String,
+    },
+    /// An Integer variable's `min` is greater than its `max`.
+    MinAboveMax {
+        /// The variable.
+        variable: String,
+        /// Its `min`.
+        min: i32,
+        /// Its `max`.
+        max: i32,
+    },
+    /// An Integer variable's `start` is below its `min` or above its `max`.
+    StartOutOfRange {
+        /// The variable.
+        variable: String,
+        /// Its `start`.
+        start: i32,
+        /// Its `min`, if any.
+        min: Option<i32>,
+        /// Its `max`, if any.
+        max: Option<i32>,
     },
     /// A ModelStructure `index` that is 0 or beyond the number of variables.
     IndexOutOfRange {
@@ -172,6 +227,47 @@ impl fmt::Display for ValidationError {
                 f,
                 "variable \"{variable}\" has the unit \"{unit}\", which UnitDefinitions does not define"
             ),
+            DisplayUnitWithoutUnit {
+                variable,
+                display_unit,
+            } => write!(
+                f,
+                "variable \"{variable}\" has the display unit \"{display_unit}\" but no unit"
+            ),
+            UndefinedDisplayUnit {
+                variable,
+                unit,
+                display_unit,
+            } => write!(
+                f,
+                "variable \"{variable}\" has the display unit \"{display_unit}\", which the unit \"{unit}\" does not define"
+            ),
+            DuplicateDisplayUnit { unit, display_unit } => write!(
+                f,
+                "display unit name \"{display_unit}\" is not unique in the unit \"{unit}\""
+            ),
+            ZeroDisplayUnitFactor { unit, display_unit } => write!(
+                f,
+                "display unit \"{display_unit}\" of the unit \"{unit}\" has factor 0"
+            ),
+            MinAboveMax { variable, min, max } => write!(
+                f,
+                "variable \"{variable}\" has min {min} greater than max {max}"
+            ),
+            StartOutOfRange {
+                variable,
+                start,
+                min,
+                max,
+            } => {
+                let bound = |b: &Option<i32>| b.map_or_else(|| "-".to_string(), |x| x.to_string());
+                write!(
+                    f,
+                    "variable \"{variable}\" has the start value {start} outside [min, max] = [{}, {}]",
+                    bound(min),
+                    bound(max)
+                )
+            }
             IndexOutOfRange { list, index } => {
                 write!(f, "{list}: index {index} is not the index of a variable")
             }
@@ -289,13 +385,16 @@ pub(crate) fn validate(md: &ModelDescription) -> Vec<ValidationError> {
             }
         }
     }
-    let mut unit_names = HashSet::new();
+    // Units by name (the first of a repeated name).
+    let mut units: HashMap<&str, &Unit> = HashMap::new();
     for u in &md.unit_definitions {
-        if !unit_names.insert(u.name.as_str()) {
+        if units.contains_key(u.name.as_str()) {
             problems.push(E::DuplicateName {
                 what: "unit",
                 name: u.name.clone(),
             });
+        } else {
+            units.insert(u.name.as_str(), u);
         }
         if let Some(bu) = &u.base_unit {
             for (key, value) in [("factor", bu.factor), ("offset", bu.offset)] {
@@ -304,6 +403,31 @@ pub(crate) fn validate(md: &ModelDescription) -> Vec<ValidationError> {
                         context: format!("BaseUnit {key} of unit \"{}\"", u.name),
                     });
                 }
+            }
+        }
+        let mut display_names = HashSet::new();
+        for du in &u.display_units {
+            if !display_names.insert(du.name.as_str()) {
+                problems.push(E::DuplicateDisplayUnit {
+                    unit: u.name.clone(),
+                    display_unit: du.name.clone(),
+                });
+            }
+            for (key, value) in [("factor", du.factor), ("offset", du.offset)] {
+                if !value.is_finite() {
+                    problems.push(E::NonFiniteValue {
+                        context: format!(
+                            "DisplayUnit {key} of \"{}\" in unit \"{}\"",
+                            du.name, u.name
+                        ),
+                    });
+                }
+            }
+            if du.factor == 0.0 {
+                problems.push(E::ZeroDisplayUnitFactor {
+                    unit: u.name.clone(),
+                    display_unit: du.name.clone(),
+                });
             }
         }
     }
@@ -335,12 +459,56 @@ pub(crate) fn validate(md: &ModelDescription) -> Vec<ValidationError> {
                 problems.push(E::NonFiniteStart { variable: name() });
             }
         }
-        if let VariableKind::Real { unit: Some(u), .. } = &v.kind {
-            if !unit_names.contains(u.as_str()) {
-                problems.push(E::UndefinedUnit {
+        if let VariableKind::Real {
+            unit, display_unit, ..
+        } = &v.kind
+        {
+            if let Some(u) = unit {
+                if !units.contains_key(u.as_str()) {
+                    problems.push(E::UndefinedUnit {
+                        variable: name(),
+                        unit: u.clone(),
+                    });
+                }
+            }
+            match (unit, display_unit) {
+                (None, Some(du)) => problems.push(E::DisplayUnitWithoutUnit {
                     variable: name(),
-                    unit: u.clone(),
-                });
+                    display_unit: du.clone(),
+                }),
+                (Some(u), Some(du)) => {
+                    if let Some(unit_def) = units.get(u.as_str()) {
+                        if !unit_def.display_units.iter().any(|d| d.name == *du) {
+                            problems.push(E::UndefinedDisplayUnit {
+                                variable: name(),
+                                unit: u.clone(),
+                                display_unit: du.clone(),
+                            });
+                        }
+                    }
+                }
+                _ => {}
+            }
+        }
+        if let VariableKind::Integer { start, min, max } = v.kind {
+            if let (Some(lo), Some(hi)) = (min, max) {
+                if lo > hi {
+                    problems.push(E::MinAboveMax {
+                        variable: name(),
+                        min: lo,
+                        max: hi,
+                    });
+                }
+            }
+            if let Some(s) = start {
+                if min.is_some_and(|lo| s < lo) || max.is_some_and(|hi| s > hi) {
+                    problems.push(E::StartOutOfRange {
+                        variable: name(),
+                        start: s,
+                        min,
+                        max,
+                    });
+                }
             }
         }
         if v.variability == Variability::Continuous && !matches!(v.kind, VariableKind::Real { .. })

@@ -44,6 +44,18 @@ impl Attrs {
     }
 }
 
+/// `attrs` with `factor` when it is not 1 and `offset` when it is not 0.
+/// Bit comparisons, so that -0.0 (and NaN) are written, not dropped.
+fn factor_offset(mut attrs: Attrs, factor: f64, offset: f64) -> Attrs {
+    if factor.to_bits() != 1.0f64.to_bits() {
+        attrs = attrs.req("factor", format_f64(factor));
+    }
+    if offset.to_bits() != 0.0f64.to_bits() {
+        attrs = attrs.req("offset", format_f64(offset));
+    }
+    attrs
+}
+
 fn empty(w: &mut W, name: &str, attrs: Attrs) -> io::Result<()> {
     w.create_element(name)
         .with_attributes(attrs.pairs())
@@ -165,33 +177,32 @@ fn write_co_simulation(w: &mut W, md: &ModelDescription) -> io::Result<()> {
 
 fn write_unit(w: &mut W, unit: &Unit) -> io::Result<()> {
     let attrs = Attrs::default().req("name", unit.name.as_str());
-    let Some(bu) = &unit.base_unit else {
+    if unit.base_unit.is_none() && unit.display_units.is_empty() {
         return empty(w, "Unit", attrs);
-    };
+    }
     parent(w, "Unit", attrs, |w| {
-        let mut attrs = Attrs::default();
-        for (key, exp) in [
-            ("kg", bu.kg),
-            ("m", bu.m),
-            ("s", bu.s),
-            ("A", bu.a),
-            ("K", bu.k),
-            ("mol", bu.mol),
-            ("cd", bu.cd),
-            ("rad", bu.rad),
-        ] {
-            if exp != 0 {
-                attrs = attrs.req(key, exp.to_string());
+        if let Some(bu) = &unit.base_unit {
+            let mut attrs = Attrs::default();
+            for (key, exp) in [
+                ("kg", bu.kg),
+                ("m", bu.m),
+                ("s", bu.s),
+                ("A", bu.a),
+                ("K", bu.k),
+                ("mol", bu.mol),
+                ("cd", bu.cd),
+                ("rad", bu.rad),
+            ] {
+                if exp != 0 {
+                    attrs = attrs.req(key, exp.to_string());
+                }
             }
+            empty(w, "BaseUnit", factor_offset(attrs, bu.factor, bu.offset))?;
         }
-        // Bit comparisons so that -0.0 (and NaN) are written, not dropped.
-        if bu.factor.to_bits() != 1.0f64.to_bits() {
-            attrs = attrs.req("factor", format_f64(bu.factor));
-        }
-        if bu.offset.to_bits() != 0.0f64.to_bits() {
-            attrs = attrs.req("offset", format_f64(bu.offset));
-        }
-        empty(w, "BaseUnit", attrs)
+        unit.display_units.iter().try_for_each(|du| {
+            let attrs = Attrs::default().req("name", du.name.as_str());
+            empty(w, "DisplayUnit", factor_offset(attrs, du.factor, du.offset))
+        })
     })
 }
 
@@ -205,12 +216,21 @@ fn write_variable(w: &mut W, v: &ScalarVariable) -> io::Result<()> {
         .opt("initial", v.initial.map(|i| i.as_str()));
     parent(w, "ScalarVariable", attrs, |w| {
         let attrs = match &v.kind {
-            VariableKind::Real { unit, start } => Attrs::default()
+            // The order of fmi2ScalarVariable.xsd: declaredType quantity unit
+            // displayUnit relativeQuantity min max nominal unbounded start ...
+            VariableKind::Real {
+                unit,
+                display_unit,
+                start,
+            } => Attrs::default()
                 .opt("unit", unit.as_ref())
+                .opt("displayUnit", display_unit.as_ref())
                 .opt_f64("start", *start),
-            VariableKind::Integer { start } => {
-                Attrs::default().opt("start", start.map(|s| s.to_string()))
-            }
+            // declaredType quantity min max start.
+            VariableKind::Integer { start, min, max } => Attrs::default()
+                .opt("min", min.map(|x| x.to_string()))
+                .opt("max", max.map(|x| x.to_string()))
+                .opt("start", start.map(|x| x.to_string())),
             VariableKind::Boolean { start } => Attrs::default().opt("start", start.map(b)),
             VariableKind::String { start } => Attrs::default().opt("start", start.as_ref()),
         };

@@ -14,6 +14,15 @@ fn unit(name: &str, kg: i32, m: i32, s: i32, rad: i32) -> Unit {
             rad,
             ..Default::default()
         }),
+        display_units: vec![],
+    }
+}
+
+fn display(name: &str, factor: f64, offset: f64) -> DisplayUnit {
+    DisplayUnit {
+        name: name.to_string(),
+        factor,
+        offset,
     }
 }
 
@@ -34,6 +43,7 @@ fn real(
         initial: None,
         kind: VariableKind::Real {
             unit: Some(unit.to_string()),
+            display_unit: None,
             start,
         },
     }
@@ -62,14 +72,22 @@ fn msqs() -> ModelDescription {
     .iter()
     .enumerate()
     {
-        vars.push(real(
+        let mut v = real(
             &format!("vessel.{name}"),
             10 + i as u32,
             Input,
             Continuous,
             u,
             Some(0.0),
-        ));
+        );
+        if *u == "rad" {
+            v.kind = VariableKind::Real {
+                unit: Some("rad".into()),
+                display_unit: Some("deg".into()),
+                start: Some(0.0),
+            };
+        }
+        vars.push(v);
     }
     for (i, (name, u)) in [
         ("Fx", "N"),
@@ -117,7 +135,11 @@ fn msqs() -> ModelDescription {
         causality: Parameter,
         variability: Fixed,
         initial: None,
-        kind: VariableKind::Integer { start: Some(100) },
+        kind: VariableKind::Integer {
+            start: Some(100),
+            min: Some(1),
+            max: Some(10_000),
+        },
     });
     vars.push(ScalarVariable {
         name: "omit_contact".into(),
@@ -178,13 +200,19 @@ fn msqs() -> ModelDescription {
             ..Default::default()
         },
         unit_definitions: vec![
-            unit("N", 1, 1, -2, 0),
+            Unit {
+                display_units: vec![display("kN", 1e-3, 0.0), display("MN", 1e-6, 0.0)],
+                ..unit("N", 1, 1, -2, 0)
+            },
             unit("m", 0, 1, 0, 0),
             unit("kg", 1, 0, 0, 0),
             unit("kg/m", 1, -1, 0, 0),
             unit("m/s", 0, 1, -1, 0),
             unit("N/m", 1, 0, -2, 0),
-            unit("rad", 0, 0, 0, 1),
+            Unit {
+                display_units: vec![display("deg", 180.0 / std::f64::consts::PI, 0.0)],
+                ..unit("rad", 0, 0, 0, 1)
+            },
             unit("N.m", 1, 2, -2, 0),
             Unit {
                 name: "deg".into(),
@@ -193,6 +221,7 @@ fn msqs() -> ModelDescription {
                     factor: std::f64::consts::PI / 180.0,
                     ..Default::default()
                 }),
+                display_units: vec![],
             },
             Unit {
                 name: "degC".into(),
@@ -201,10 +230,18 @@ fn msqs() -> ModelDescription {
                     offset: 273.15,
                     ..Default::default()
                 }),
+                display_units: vec![display("degF", 1.8, 32.0)],
             },
             Unit {
                 name: "1".into(),
                 base_unit: None,
+                display_units: vec![],
+            },
+            // Display units without a base unit: still a parent element.
+            Unit {
+                name: "ratio".into(),
+                base_unit: None,
+                display_units: vec![display("%", 100.0, 0.0)],
             },
         ],
         log_categories: vec![
@@ -271,11 +308,16 @@ fn document_shape() {
     assert!(xml.contains("canRunAsynchronuously=\"false\""));
     assert!(xml.contains("canGetAndSetFMUstate=\"true\""));
     assert!(xml.contains(
-        "\n    <Unit name=\"N\">\n      <BaseUnit kg=\"1\" m=\"1\" s=\"-2\"/>\n    </Unit>"
+        "\n    <Unit name=\"N\">\n      <BaseUnit kg=\"1\" m=\"1\" s=\"-2\"/>\n      <DisplayUnit name=\"kN\" factor=\"0.001\"/>\n      <DisplayUnit name=\"MN\" factor=\"1e-6\"/>\n    </Unit>"
     ));
-    assert!(xml.contains("<Unit name=\"rad\">\n      <BaseUnit rad=\"1\"/>"));
-    assert!(xml.contains("<BaseUnit K=\"1\" offset=\"273.15\"/>"));
+    assert!(xml.contains("<Unit name=\"rad\">\n      <BaseUnit rad=\"1\"/>\n      <DisplayUnit name=\"deg\" factor=\"57.29577951308232\"/>\n    </Unit>"));
+    assert!(xml.contains("<BaseUnit K=\"1\" offset=\"273.15\"/>\n      <DisplayUnit name=\"degF\" factor=\"1.8\" offset=\"32\"/>"));
     assert!(xml.contains("<Unit name=\"1\"/>"));
+    assert!(xml.contains(
+        "\n    <Unit name=\"ratio\">\n      <DisplayUnit name=\"%\" factor=\"100\"/>\n    </Unit>"
+    ));
+    assert!(xml.contains("<Real unit=\"rad\" displayUnit=\"deg\" start=\"0\"/>"));
+    assert!(xml.contains("<Real unit=\"m\" start=\"0\"/>"));
     assert!(xml.contains(
         "<ScalarVariable name=\"force.Fx\" valueReference=\"100\" description=\"force.Fx of the mooring system\" causality=\"output\" variability=\"continuous\">\n      <Real unit=\"N\"/>"
     ));
@@ -283,7 +325,7 @@ fn document_shape() {
     // None omits the attribute.
     assert!(xml.contains("<InitialUnknowns>\n      <Unknown index=\"10\"/>"));
     assert!(xml.contains("<Boolean start=\"false\"/>"));
-    assert!(xml.contains("<Integer start=\"100\"/>"));
+    assert!(xml.contains("<Integer min=\"1\" max=\"10000\" start=\"100\"/>"));
     assert!(xml.contains("<DefaultExperiment startTime=\"0\" stopTime=\"600\" stepSize=\"0.05\"/>"));
 }
 
@@ -481,6 +523,7 @@ fn non_finite_values_are_written_as_xsd_doubles_and_rejected_by_validate() {
     for (i, x) in starts.into_iter().enumerate() {
         md.model_variables[i].kind = VariableKind::Real {
             unit: None,
+            display_unit: None,
             start: Some(x),
         };
     }
@@ -578,14 +621,17 @@ fn reads_foreign_descriptions_ignoring_what_it_does_not_model() {
     <SourceFiles><File name="a.c"/></SourceFiles>
   </CoSimulation>
   <UnitDefinitions>
-    <Unit name="bar"><BaseUnit kg="1" m="-1" s="-2" factor="1e5"/><DisplayUnit name="kPa" factor="100"/></Unit>
+    <Unit name="bar"><BaseUnit kg="1" m="-1" s="-2" factor="1e5"/><DisplayUnit name="kPa" factor="100"/><DisplayUnit name="psi" factor="14.5038" offset="-0"/><DisplayUnit name="bar"/></Unit>
   </UnitDefinitions>
   <TypeDefinitions><SimpleType name="T"><Real unit="bar"/></SimpleType></TypeDefinitions>
   <VendorAnnotations><Tool name="x"><anything deep="1"/></Tool></VendorAnnotations>
   <ModelVariables>
     <ScalarVariable name="p" valueReference="7">
-      <Real declaredType="T" unit="bar" min="0" max="10" nominal="1" start="2.5"/>
+      <Real declaredType="T" unit="bar" displayUnit="psi" min="0" max="10" nominal="1" start="2.5"/>
       <Annotations/>
+    </ScalarVariable>
+    <ScalarVariable name="n" valueReference="7" causality="parameter" variability="fixed">
+      <Integer quantity="count" max=" 9 " min="-3" start="2"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
@@ -608,6 +654,25 @@ fn reads_foreign_descriptions_ignoring_what_it_does_not_model() {
             ..Default::default()
         })
     );
+    // DisplayUnit children are read, absent factor and offset being 1 and 0.
+    let du = &md.unit_definitions[0].display_units;
+    assert_eq!(
+        du[..],
+        [
+            display("kPa", 100.0, 0.0),
+            display("psi", 14.5038, -0.0),
+            display("bar", 1.0, 0.0)
+        ]
+    );
+    assert_eq!(du[1].offset.to_bits(), (-0.0f64).to_bits());
+    assert_eq!(
+        md.variable("n").unwrap().kind,
+        VariableKind::Integer {
+            start: Some(2),
+            min: Some(-3),
+            max: Some(9)
+        }
+    );
     let p = md.variable("p").unwrap();
     // Defaults of the XSD.
     assert_eq!(p.causality, Causality::Local);
@@ -616,6 +681,7 @@ fn reads_foreign_descriptions_ignoring_what_it_does_not_model() {
         p.kind,
         VariableKind::Real {
             unit: Some("bar".into()),
+            display_unit: Some("psi".into()),
             start: Some(2.5)
         }
     );
@@ -730,6 +796,7 @@ fn validate_catches_each_problem() {
     let mut md = base.clone();
     md.model_variables[3].kind = VariableKind::Real {
         unit: None,
+        display_unit: None,
         start: None,
     };
     expect(
@@ -742,6 +809,7 @@ fn validate_catches_each_problem() {
     let mut md = base.clone();
     md.model_variables[9].kind = VariableKind::Real {
         unit: Some("N".into()),
+        display_unit: None,
         start: Some(1.0),
     };
     expect(
@@ -754,6 +822,7 @@ fn validate_catches_each_problem() {
     let mut md = base.clone();
     md.model_variables[0].kind = VariableKind::Real {
         unit: Some("ft".into()),
+        display_unit: None,
         start: Some(1.0),
     };
     expect(
@@ -857,6 +926,7 @@ fn validate_catches_each_problem() {
     md.model_variables[9].initial = Some(Initial::Exact);
     md.model_variables[9].kind = VariableKind::Real {
         unit: Some("N".into()),
+        display_unit: None,
         start: Some(0.0),
     };
     expect(
@@ -907,4 +977,317 @@ fn effective_initial_follows_the_fmi_table() {
     assert_eq!(init("force.Fx"), Some(Initial::Calculated));
     assert_eq!(init("stiffness.K11"), Some(Initial::Calculated));
     assert_eq!(init("surge_velocity"), Some(Initial::Approx));
+}
+
+#[test]
+fn display_units_and_integer_bounds_round_trip() {
+    let mut md = msqs();
+    md.unit_definitions.push(Unit {
+        name: "K".into(),
+        base_unit: Some(BaseUnit {
+            k: 1,
+            ..Default::default()
+        }),
+        display_units: vec![
+            // factor 1 and offset 0 are not written; -0.0 is.
+            display("kelvin", 1.0, 0.0),
+            display("degC", 1.0, -273.15),
+            display("degF", 1.8, -459.67),
+            display("negzero", 1e-300, -0.0),
+        ],
+    });
+    md.unit_definitions.push(Unit {
+        name: "percent".into(),
+        base_unit: None,
+        display_units: vec![display("%", 100.0, 0.0), display("ppm", 1e6, 0.0)],
+    });
+    md.model_variables.push(ScalarVariable {
+        kind: VariableKind::Real {
+            unit: Some("K".into()),
+            display_unit: Some("degF".into()),
+            start: Some(288.15),
+        },
+        ..real(
+            "water_temperature",
+            300,
+            Causality::Parameter,
+            Variability::Fixed,
+            "K",
+            None,
+        )
+    });
+    md.model_variables.push(ScalarVariable {
+        kind: VariableKind::Real {
+            unit: Some("percent".into()),
+            display_unit: Some("ppm".into()),
+            start: Some(0.5),
+        },
+        ..real(
+            "damping",
+            301,
+            Causality::Parameter,
+            Variability::Tunable,
+            "1",
+            None,
+        )
+    });
+    for (i, (min, max)) in [
+        (Some(-5), None),
+        (None, Some(7)),
+        (Some(i32::MIN), Some(i32::MAX)),
+        (None, None),
+        (Some(3), Some(3)),
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        md.model_variables.push(ScalarVariable {
+            name: format!("count{i}"),
+            value_reference: 10 + i as u32,
+            description: None,
+            causality: Causality::Parameter,
+            variability: Variability::Tunable,
+            initial: None,
+            kind: VariableKind::Integer {
+                start: Some(3),
+                min,
+                max,
+            },
+        });
+    }
+    assert_eq!(md.validate(), Ok(()));
+
+    let xml = md.to_xml();
+    assert!(xml.contains(
+        "<Unit name=\"K\">\n      <BaseUnit K=\"1\"/>\n      <DisplayUnit name=\"kelvin\"/>\n      <DisplayUnit name=\"degC\" offset=\"-273.15\"/>\n      <DisplayUnit name=\"degF\" factor=\"1.8\" offset=\"-459.67\"/>\n      <DisplayUnit name=\"negzero\" factor=\"1e-300\" offset=\"-0\"/>\n    </Unit>"
+    ));
+    assert!(xml.contains("<Unit name=\"percent\">\n      <DisplayUnit name=\"%\" factor=\"100\"/>"));
+    assert!(xml.contains("<Real unit=\"K\" displayUnit=\"degF\" start=\"288.15\"/>"));
+    assert!(xml.contains("<Integer min=\"-5\" start=\"3\"/>"));
+    assert!(xml.contains("<Integer max=\"7\" start=\"3\"/>"));
+    assert!(xml.contains("<Integer min=\"-2147483648\" max=\"2147483647\" start=\"3\"/>"));
+    assert!(xml.contains("<Integer start=\"3\"/>"));
+    assert!(xml.contains("<Integer min=\"3\" max=\"3\" start=\"3\"/>"));
+
+    let back = ModelDescription::from_xml(&xml).unwrap();
+    assert_eq!(back, md);
+    let k = back
+        .unit_definitions
+        .iter()
+        .find(|u| u.name == "K")
+        .unwrap();
+    assert_eq!(k.display_units[3].offset.to_bits(), (-0.0f64).to_bits());
+    assert_eq!(back.to_xml(), xml);
+}
+
+#[test]
+fn validate_display_units() {
+    use ValidationError as E;
+    let base = msqs();
+    // The same display unit name in two units is fine.
+    let mut md = base.clone();
+    md.unit_definitions[1].display_units = vec![display("kN", 1.0, 0.0)];
+    md.unit_definitions[11]
+        .display_units
+        .push(display("kN", 2.0, 1.0));
+    assert_eq!(md.validate(), Ok(()));
+
+    // displayUnit without unit.
+    let mut md = base.clone();
+    md.model_variables[6].kind = VariableKind::Real {
+        unit: None,
+        display_unit: Some("deg".into()),
+        start: Some(0.0),
+    };
+    expect(
+        &md,
+        E::DisplayUnitWithoutUnit {
+            variable: "vessel.roll".into(),
+            display_unit: "deg".into(),
+        },
+    );
+    assert_eq!(md.validate().unwrap_err().len(), 1);
+
+    // displayUnit that its unit does not define (kN is a display unit of N,
+    // not of rad).
+    let mut md = base.clone();
+    md.model_variables[6].kind = VariableKind::Real {
+        unit: Some("rad".into()),
+        display_unit: Some("kN".into()),
+        start: Some(0.0),
+    };
+    expect(
+        &md,
+        E::UndefinedDisplayUnit {
+            variable: "vessel.roll".into(),
+            unit: "rad".into(),
+            display_unit: "kN".into(),
+        },
+    );
+    assert_eq!(md.validate().unwrap_err().len(), 1);
+    // A unit without display units.
+    md.model_variables[6].kind = VariableKind::Real {
+        unit: Some("m".into()),
+        display_unit: Some("ft".into()),
+        start: Some(0.0),
+    };
+    expect(
+        &md,
+        E::UndefinedDisplayUnit {
+            variable: "vessel.roll".into(),
+            unit: "m".into(),
+            display_unit: "ft".into(),
+        },
+    );
+    // An undefined unit is reported as such, not again as its display unit.
+    md.model_variables[6].kind = VariableKind::Real {
+        unit: Some("grad".into()),
+        display_unit: Some("deg".into()),
+        start: Some(0.0),
+    };
+    assert_eq!(
+        md.validate(),
+        Err(vec![E::UndefinedUnit {
+            variable: "vessel.roll".into(),
+            unit: "grad".into(),
+        }])
+    );
+
+    // Display unit names unique within a unit.
+    let mut md = base.clone();
+    md.unit_definitions[0]
+        .display_units
+        .push(display("kN", 1e-3, 0.0));
+    assert_eq!(
+        md.validate(),
+        Err(vec![E::DuplicateDisplayUnit {
+            unit: "N".into(),
+            display_unit: "kN".into(),
+        }])
+    );
+
+    // factor finite and nonzero, offset finite.
+    let mut md = base.clone();
+    md.unit_definitions[0].display_units[0].factor = 0.0;
+    md.unit_definitions[0].display_units[1].factor = -0.0;
+    md.unit_definitions[6].display_units[0].factor = f64::NAN;
+    md.unit_definitions[9].display_units[0].offset = f64::NEG_INFINITY;
+    md.unit_definitions[11].display_units[0].factor = f64::INFINITY;
+    let problems = md.validate().unwrap_err();
+    for p in [
+        E::ZeroDisplayUnitFactor {
+            unit: "N".into(),
+            display_unit: "kN".into(),
+        },
+        E::ZeroDisplayUnitFactor {
+            unit: "N".into(),
+            display_unit: "MN".into(),
+        },
+        E::NonFiniteValue {
+            context: "DisplayUnit factor of \"deg\" in unit \"rad\"".into(),
+        },
+        E::NonFiniteValue {
+            context: "DisplayUnit offset of \"degF\" in unit \"degC\"".into(),
+        },
+        E::NonFiniteValue {
+            context: "DisplayUnit factor of \"%\" in unit \"ratio\"".into(),
+        },
+    ] {
+        expect(&md, p);
+    }
+    assert_eq!(problems.len(), 5, "{problems:?}");
+    // Negative factors and offsets are fine.
+    let mut md = base.clone();
+    md.unit_definitions[0].display_units[0].factor = -1e-3;
+    md.unit_definitions[0].display_units[0].offset = -5.0;
+    assert_eq!(md.validate(), Ok(()));
+}
+
+#[test]
+fn validate_integer_bounds() {
+    use ValidationError as E;
+    let base = msqs();
+    let with = |start, min, max| {
+        let mut md = base.clone();
+        md.model_variables[23].kind = VariableKind::Integer { start, min, max };
+        md
+    };
+    // Valid: start on either bound, one bound only, min == max.
+    for (start, min, max) in [
+        (Some(1), Some(1), Some(10)),
+        (Some(10), Some(1), Some(10)),
+        (Some(-7), Some(-7), None),
+        (Some(-7), None, Some(-7)),
+        (Some(5), Some(5), Some(5)),
+        (Some(i32::MIN), None, Some(i32::MIN)),
+    ] {
+        assert_eq!(
+            with(start, min, max).validate(),
+            Ok(()),
+            "{start:?} {min:?} {max:?}"
+        );
+    }
+
+    let md = with(Some(5), Some(6), Some(4));
+    expect(
+        &md,
+        E::MinAboveMax {
+            variable: "max_iterations".into(),
+            min: 6,
+            max: 4,
+        },
+    );
+    expect(
+        &md,
+        E::StartOutOfRange {
+            variable: "max_iterations".into(),
+            start: 5,
+            min: Some(6),
+            max: Some(4),
+        },
+    );
+    // min > max for a variable without start (a calculated parameter would
+    // have none; here the missing start is its own problem).
+    let md = with(None, Some(1), Some(0));
+    expect(
+        &md,
+        E::MinAboveMax {
+            variable: "max_iterations".into(),
+            min: 1,
+            max: 0,
+        },
+    );
+    assert!(!md
+        .validate()
+        .unwrap_err()
+        .iter()
+        .any(|p| matches!(p, E::StartOutOfRange { .. })));
+
+    for (start, min, max) in [
+        (0, Some(1), Some(10)),
+        (11, Some(1), Some(10)),
+        (i32::MIN, Some(i32::MIN + 1), None),
+        (i32::MAX, None, Some(i32::MAX - 1)),
+    ] {
+        let md = with(Some(start), min, max);
+        assert_eq!(
+            md.validate(),
+            Err(vec![E::StartOutOfRange {
+                variable: "max_iterations".into(),
+                start,
+                min,
+                max,
+            }])
+        );
+    }
+    let e = E::StartOutOfRange {
+        variable: "n".into(),
+        start: 0,
+        min: None,
+        max: Some(-1),
+    };
+    assert_eq!(
+        e.to_string(),
+        "variable \"n\" has the start value 0 outside [min, max] = [-, -1]"
+    );
 }
