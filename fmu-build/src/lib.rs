@@ -3,6 +3,8 @@
 //! The variable table comes from `msqs::fmi::variables`, the same function the FMU binary runs
 //! at fmi2Instantiate, and the GUID hashes the deck, the build options and that table.
 
+pub mod library;
+
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
@@ -148,41 +150,10 @@ pub fn model_description(
     })
 }
 
-/// Builds the msqs cdylib in release (cargo decides whether anything needs rebuilding) and
-/// returns its path.
+/// Builds the FMU's library with the default toolchain (zig for glibc 2.17 if found, else the
+/// host's: see [`library`]), says on stderr which one it used, and returns its path.
 pub fn build_library(workspace: &Path) -> Result<PathBuf, String> {
-    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".to_string());
-    let output = std::process::Command::new(cargo)
-        .current_dir(workspace)
-        .args([
-            "build",
-            "--release",
-            "--lib",
-            "-p",
-            "msqs",
-            "--message-format=json-render-diagnostics",
-        ])
-        .stderr(std::process::Stdio::inherit())
-        .output()
-        .map_err(|e| format!("cannot run cargo: {e}"))?;
-    if !output.status.success() {
-        return Err("cargo build --release -p msqs failed (see above)".to_string());
-    }
-    for line in String::from_utf8_lossy(&output.stdout).lines() {
-        let Ok(message) = serde_json::from_str::<serde_json::Value>(line) else {
-            continue;
-        };
-        if message["reason"] == "compiler-artifact" && message["target"]["name"] == "msqs" {
-            if let Some(files) = message["filenames"].as_array() {
-                for f in files.iter().filter_map(|f| f.as_str()) {
-                    if f.ends_with(".so") {
-                        return Ok(PathBuf::from(f));
-                    }
-                }
-            }
-        }
-    }
-    Err("cargo built msqs but reported no .so (is crate-type cdylib set?)".to_string())
+    library::build(workspace, library::Toolchain::Auto).map(|l| l.path)
 }
 
 /// Writes NAME.fmu: modelDescription.xml, binaries/linux64/msqs.so, resources/<deck> and

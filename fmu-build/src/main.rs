@@ -1,4 +1,5 @@
-//! `fmu-build DECK [--inputs nodes|pose] [--depth D] [--rho R] [--g G] [-o NAME.fmu]`
+//! `fmu-build DECK [--inputs nodes|pose] [--depth D] [--rho R] [--g G] [-o NAME.fmu]
+//! [--toolchain auto|host|zig]`
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -27,6 +28,11 @@ struct Args {
     /// The FMU to write (default: the deck's name with .fmu, in the current directory).
     #[arg(short = 'o', long = "output")]
     output: Option<PathBuf>,
+    /// How to build binaries/linux64/msqs.so: `zig` (cargo-zigbuild, for glibc 2.17: an error if
+    /// it or zig is missing), `host` (cargo build: this machine's glibc) or `auto` (zig if found,
+    /// else host).
+    #[arg(long, default_value = "auto", value_parser = fmu_build::library::Toolchain::parse)]
+    toolchain: fmu_build::library::Toolchain,
 }
 
 fn run(args: Args) -> Result<(), String> {
@@ -57,7 +63,7 @@ fn run(args: Args) -> Result<(), String> {
         .parent()
         .map(PathBuf::from)
         .ok_or("cannot find the workspace")?;
-    let library = fmu_build::build_library(&workspace)?;
+    let library = fmu_build::library::build(&workspace, args.toolchain)?.path;
     let output = args
         .output
         .unwrap_or_else(|| PathBuf::from(format!("{stem}.fmu")));

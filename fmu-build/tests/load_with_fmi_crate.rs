@@ -4,7 +4,7 @@
 //! ABI), and driven through instantiate (co-simulation) .. free. The outputs after one step at
 //! 10 m surge must match msqs's own solver, run directly on the same deck, to 1e-12.
 //!
-//! Needs `cargo` on PATH: `fmu_build::build_library` runs `cargo build --release -p msqs`.
+//! Needs `cargo` on PATH: `fmu_build::build_library` builds msqs.so (cargo-zigbuild if found).
 
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
