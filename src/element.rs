@@ -854,6 +854,57 @@ impl ElementSolution {
     }
 }
 
+/// First-order changes of a solved element's results for span changes (dl, dh) and a length
+/// change dL: [dH, dV, dHA, dVA, dL_B, dT_fair, dT_anch].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ResultRates {
+    pub H: f64,
+    pub V: f64,
+    pub HA: f64,
+    pub VA: f64,
+    pub LB: f64,
+    pub T_fair: f64,
+    pub T_anch: f64,
+}
+
+impl ElementSolution {
+    /// The results' first-order change for spans moved by (dl, dh) [m] and the unstretched
+    /// length by dL [m], from [`ElementSolution::sensitivity`]: d(H, V, HA, VA) by the chain
+    /// rule; the tensions from T = sqrt(H^2 + V^2); L_B = L - V/W wherever the line rests on
+    /// the seabed (Eqs. 8: the suspended part carries the fairlead's V), so dL_B = dL - dV/W.
+    /// An infinite entry (dV/dh of a line lying flat on the seabed) times a zero change counts
+    /// as zero.
+    pub fn result_rates(&self, p: &LineProperties, dl: f64, dh: f64, dL: f64) -> ResultRates {
+        let s = self.sensitivity(p);
+        let times = |k: f64, d: f64| if d == 0.0 { 0.0 } else { k * d };
+        let row =
+            |i: usize| times(s.spans[i][0], dl) + times(s.spans[i][1], dh) + times(s.length[i], dL);
+        let (H, V, HA, VA) = (row(0), row(1), row(2), row(3));
+        let LB = if self.LB > 0.0 && p.W > 0.0 {
+            dL - V / p.W
+        } else {
+            0.0
+        };
+        let rate = |a: f64, b: f64, da: f64, db: f64| {
+            let t = a.hypot(b);
+            if t > 0.0 {
+                (a * da + b * db) / t
+            } else {
+                da.hypot(db)
+            }
+        };
+        ResultRates {
+            H,
+            V,
+            HA,
+            VA,
+            LB,
+            T_fair: rate(self.H, self.V, H, V),
+            T_anch: rate(self.HA, self.VA, HA, VA),
+        }
+    }
+}
+
 #[cfg(test)]
 mod sensitivity_tests {
     use super::*;

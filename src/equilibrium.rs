@@ -420,6 +420,11 @@ impl Equilibrium {
         self.element_options = options;
     }
 
+    /// Sets the outer solve's tolerance and iteration limit (default: the deck's).
+    pub fn set_solver_settings(&mut self, settings: crate::model::SolverSettings) {
+        self.system.settings = settings;
+    }
+
     /// Switches the first-order predictor of warm solves on or off (on by default; off only
     /// to measure what it saves: each warm solve then starts from the last converged state).
     pub fn set_predictor(&mut self, on: bool) {

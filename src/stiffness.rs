@@ -29,6 +29,12 @@ pub struct NodeStiffness {
     pub nodes: Vec<usize>,
     /// 3n x 3n, row-major: matrix[i][j] = -dF_i/dx_j.
     pub matrix: Vec<Vec<f64>>,
+    /// How the solution moves with vessel coordinate j: `node_rates[j][node]` = d(position of
+    /// node)/dx_j [m/m] for every node (1 on the vessel coordinate itself, 0 for Fix nodes and
+    /// prescribed coordinates, -R_u^-1 R_x for the solved Connect coordinates).
+    pub node_rates: Vec<Vec<[f64; 3]>>,
+    /// `length_rates[j][element]` = d(unstretched length)/dx_j [m/m] (0 unless iterated).
+    pub length_rates: Vec<Vec<f64>>,
 }
 
 fn cross_matrix(r: [f64; 3]) -> [[f64; 3]; 3] {
@@ -113,8 +119,14 @@ impl Equilibrium {
                 }
             }
         }
+        let mut node_rates = vec![vec![[0.0; 3]; system.nodes.len()]; n];
+        let mut length_rates = vec![vec![0.0; system.elements.len()]; n];
+        for (j, rates) in node_rates.iter_mut().enumerate() {
+            rates[vessels[j / 3]][j % 3] = 1.0;
+        }
         if m > 0 {
-            // Z = R_u^-1 R_x, one solve per vessel coordinate; then F_x -= F_u Z.
+            // Z = R_u^-1 R_x, one solve per vessel coordinate; then F_x -= F_u Z, and the
+            // solved unknowns move by du/dx_j = -Z[:, j].
             let mut z = vec![0.0; m];
             for j in 0..n {
                 for (q, zq) in z.iter_mut().enumerate() {
@@ -129,6 +141,18 @@ impl Equilibrium {
                     let correction: f64 = F_u[r].iter().zip(&z).map(|(a, b)| a * b).sum();
                     F_x[r][j] -= correction;
                 }
+                for (node, columns) in layout.position_column.iter().enumerate() {
+                    for (b, column) in columns.iter().enumerate() {
+                        if let Some(c) = column {
+                            node_rates[j][node][b] = -z[*c];
+                        }
+                    }
+                }
+                for (element, column) in layout.length_column.iter().enumerate() {
+                    if let Some(c) = column {
+                        length_rates[j][element] = -z[*c];
+                    }
+                }
             }
         }
         for row in F_x.iter_mut() {
@@ -139,6 +163,8 @@ impl Equilibrium {
         Ok(NodeStiffness {
             nodes: vessels,
             matrix: F_x,
+            node_rates,
+            length_rates,
         })
     }
 }

@@ -2,6 +2,7 @@
 mod cli;
 mod element_properties;
 mod element_reference;
+mod fmu_instance;
 mod fuzz_corpus;
 mod stiffness;
 mod stress;

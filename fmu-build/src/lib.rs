@@ -10,7 +10,89 @@ use std::path::{Path, PathBuf};
 
 use model_description as md;
 use msqs::fmi::instance::build_system;
-use msqs::fmi::variables::{self, BuildOptions, Causality, InputMode, UNITS};
+use msqs::fmi::structure;
+use msqs::fmi::variables::{self, Binding, BuildOptions, Causality, InputMode, VarType, UNITS};
+
+/// One row of the variable table as a ScalarVariable.
+fn scalar_variable(v: &variables::Variable) -> md::ScalarVariable {
+    let (causality, variability, initial) = match (v.causality, v.binding) {
+        // What a failed step returns may change between steps.
+        (Causality::Parameter, Binding::OnFailure) => (
+            md::Causality::Parameter,
+            md::Variability::Tunable,
+            Some(md::Initial::Exact),
+        ),
+        (Causality::Parameter, _) => (
+            md::Causality::Parameter,
+            md::Variability::Fixed,
+            Some(md::Initial::Exact),
+        ),
+        (Causality::Input, _) => (md::Causality::Input, md::Variability::Continuous, None),
+        (Causality::Output, _) => (
+            md::Causality::Output,
+            if v.is_continuous_output() {
+                md::Variability::Continuous
+            } else {
+                md::Variability::Discrete
+            },
+            Some(md::Initial::Calculated),
+        ),
+    };
+    let kind = match v.kind {
+        VarType::Real => md::VariableKind::Real {
+            unit: (!v.unit.is_empty()).then(|| v.unit.to_string()),
+            display_unit: v.display_unit().map(str::to_string),
+            start: v.start,
+        },
+        VarType::Integer => md::VariableKind::Integer {
+            start: v.start.map(|x| x as i32),
+            min: (v.binding == Binding::OnFailure).then_some(1),
+            max: (v.binding == Binding::OnFailure).then_some(2),
+        },
+        VarType::Boolean => md::VariableKind::Boolean {
+            start: v.start.map(|x| x != 0.0),
+        },
+    };
+    md::ScalarVariable {
+        name: v.name.clone(),
+        value_reference: v.value_reference,
+        description: Some(v.description.clone()),
+        causality,
+        variability,
+        initial,
+        kind,
+    }
+}
+
+/// Now as xs:dateTime in UTC (`2026-12-16T16:11:42Z`), or `SOURCE_DATE_EPOCH`'s time when that
+/// is set (reproducible builds).
+fn generation_date_and_time() -> String {
+    let seconds = std::env::var("SOURCE_DATE_EPOCH")
+        .ok()
+        .and_then(|s| s.trim().parse::<u64>().ok())
+        .unwrap_or_else(|| {
+            std::time::SystemTime::now()
+                .duration_since(std::time::UNIX_EPOCH)
+                .map_or(0, |d| d.as_secs())
+        });
+    let (days, rest) = (seconds / 86_400, seconds % 86_400);
+    // Civil date from days since 1970-01-01 (Howard Hinnant's algorithm).
+    let z = days as i64 + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z.rem_euclid(146_097);
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let day = doy - (153 * mp + 2) / 5 + 1;
+    let month = if mp < 10 { mp + 3 } else { mp - 9 };
+    let year = yoe + era * 400 + i64::from(month <= 2);
+    format!(
+        "{year:04}-{month:02}-{day:02}T{:02}:{:02}:{:02}Z",
+        rest / 3600,
+        rest % 3600 / 60,
+        rest % 60
+    )
+}
 
 /// The FMU's modelIdentifier: the binary is binaries/linux64/msqs.so.
 pub const MODEL_IDENTIFIER: &str = "msqs";
@@ -30,64 +112,52 @@ pub fn model_description(
     }
     let table = variables::variables(&system, options);
     let guid = variables::guid(deck_text, options, &table);
-    let model_variables: Vec<md::ScalarVariable> = table
+    let model_variables: Vec<md::ScalarVariable> = table.iter().map(scalar_variable).collect();
+    // ModelStructure: 1-based indices into ModelVariables, from the node graph.
+    let one_based = |list: &[usize]| list.iter().map(|&i| i as u32 + 1).collect::<Vec<_>>();
+    let dependencies = structure::dependencies(&system, options.input_mode, &table);
+    let outputs: Vec<md::Unknown> = dependencies
         .iter()
-        .map(|v| {
-            let (causality, variability, initial) = match v.causality {
-                Causality::Parameter => (
-                    md::Causality::Parameter,
-                    md::Variability::Fixed,
-                    Some(md::Initial::Exact),
-                ),
-                Causality::Input => (md::Causality::Input, md::Variability::Continuous, None),
-                Causality::Output => (
-                    md::Causality::Output,
-                    md::Variability::Continuous,
-                    Some(md::Initial::Calculated),
-                ),
-            };
-            md::ScalarVariable {
-                name: v.name.clone(),
-                value_reference: v.value_reference,
-                description: Some(v.description.clone()),
-                causality,
-                variability,
-                initial,
-                kind: md::VariableKind::Real {
-                    unit: Some(v.unit.to_string()),
-                    start: v.start,
-                },
-            }
+        .map(|d| md::Unknown {
+            index: d.output as u32 + 1,
+            dependencies: Some(one_based(&d.inputs)),
         })
         .collect();
-    // 1-based indices into ModelVariables.
-    let index = |causality: Causality| -> Vec<u32> {
-        table
-            .iter()
-            .enumerate()
-            .filter(|(_, v)| v.causality == causality)
-            .map(|(i, _)| i as u32 + 1)
-            .collect()
-    };
-    let inputs = index(Causality::Input);
-    let outputs: Vec<md::Unknown> = index(Causality::Output)
-        .into_iter()
-        .map(|i| md::Unknown {
-            index: i,
-            dependencies: Some(inputs.clone()),
+    let initial_unknowns: Vec<md::Unknown> = dependencies
+        .iter()
+        .map(|d| {
+            let mut known = d.inputs.clone();
+            known.extend(&d.parameters);
+            known.sort_unstable();
+            md::Unknown {
+                index: d.output as u32 + 1,
+                dependencies: Some(one_based(&known)),
+            }
         })
         .collect();
     let unit_definitions = UNITS
         .iter()
-        .map(|(name, [kg, m, s, rad])| md::Unit {
-            name: name.to_string(),
-            base_unit: Some(md::BaseUnit {
-                kg: *kg,
-                m: *m,
-                s: *s,
-                rad: *rad,
-                ..md::BaseUnit::default()
-            }),
+        .map(|u| {
+            let [kg, m, s, rad] = u.exponents;
+            md::Unit {
+                name: u.name.to_string(),
+                base_unit: Some(md::BaseUnit {
+                    kg,
+                    m,
+                    s,
+                    rad,
+                    ..md::BaseUnit::default()
+                }),
+                display_units: u
+                    .display
+                    .iter()
+                    .map(|&(name, factor)| md::DisplayUnit {
+                        name: name.to_string(),
+                        factor,
+                        offset: 0.0,
+                    })
+                    .collect(),
+            }
         })
         .collect();
     let log_categories = [
@@ -117,7 +187,10 @@ pub fn model_description(
             system.elements.len(),
             options.input_mode.name()
         )),
+        author: Some("msqs developers".to_string()),
+        version: Some(env!("CARGO_PKG_VERSION").to_string()),
         generation_tool: Some(format!("msqs fmu-build {}", env!("CARGO_PKG_VERSION"))),
+        generation_date_and_time: Some(generation_date_and_time()),
         variable_naming_convention: Some("structured".to_string()),
         number_of_event_indicators: Some(0),
         co_simulation: md::CoSimulation {
@@ -143,8 +216,8 @@ pub fn model_description(
         }),
         model_variables,
         model_structure: md::ModelStructure {
-            initial_unknowns: outputs.clone(),
             outputs,
+            initial_unknowns,
         },
         ..md::ModelDescription::default()
     })

@@ -5,12 +5,19 @@
 //! boundary); [`status`] turns the outcome into an fmi2Status in one place and logs every
 //! failure through the master's logger, naming the function. Signatures are checked at compile
 //! time against fmi-sys's typedefs (the `const _: fmi2XxxTYPE = Some(fmi2Xxx)` lines).
+//!
+//! Every instance and every FMU state handed to the master is recorded in a registry of live
+//! pointers: a call with a freed or foreign fmi2Component (a double fmi2FreeInstance, a call
+//! after it) or fmi2FMUstate is refused with fmi2Error instead of touching freed memory. (An
+//! address that the allocator has since reused for a new instance cannot be told apart.)
 #![allow(non_snake_case)]
 #![allow(clippy::missing_safety_doc)] // the FMI 2.0 standard is the contract of every function
 
+use std::collections::HashSet;
 use std::ffi::{CStr, CString};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::ptr;
+use std::sync::{LazyLock, RwLock};
 
 use fmi_sys::fmi2::*;
 
@@ -69,6 +76,53 @@ fn status(instance: &mut Instance, outcome: Result<Status, Failure>) -> fmi2Stat
     }
 }
 
+/// The addresses of the live instances and of the live FMU states.
+static LIVE_INSTANCES: LazyLock<RwLock<HashSet<usize>>> = LazyLock::new(Default::default);
+static LIVE_STATES: LazyLock<RwLock<HashSet<usize>>> = LazyLock::new(Default::default);
+
+fn is_live(registry: &RwLock<HashSet<usize>>, p: *const std::ffi::c_void) -> bool {
+    registry
+        .read()
+        .map(|set| set.contains(&(p as usize)))
+        .unwrap_or(false)
+}
+
+fn register(registry: &RwLock<HashSet<usize>>, p: *const std::ffi::c_void) {
+    if let Ok(mut set) = registry.write() {
+        set.insert(p as usize);
+    }
+}
+
+/// Removes `p`; false if it was not live.
+fn unregister(registry: &RwLock<HashSet<usize>>, p: *const std::ffi::c_void) -> bool {
+    registry
+        .write()
+        .map(|mut set| set.remove(&(p as usize)))
+        .unwrap_or(false)
+}
+
+/// A new FMU state for the master.
+fn new_state(snapshot: Snapshot) -> fmi2FMUstate {
+    let p = Box::into_raw(Box::new(snapshot)) as fmi2FMUstate;
+    register(&LIVE_STATES, p);
+    p
+}
+
+/// The snapshot behind a state pointer the master passed in, if it is one of ours and live.
+unsafe fn live_state<'a>(function: &str, p: fmi2FMUstate) -> Result<&'a mut Snapshot, Failure> {
+    if p.is_null() {
+        return Err(failure(function, "FMUstate is null"));
+    }
+    if !is_live(&LIVE_STATES, p) {
+        return Err(failure(
+            function,
+            "FMUstate is not a live state of this FMU (freed already, or never made by \
+             fmi2GetFMUstate / fmi2DeSerializeFMUstate)",
+        ));
+    }
+    Ok(&mut *(p as *mut Snapshot))
+}
+
 /// Runs `body` on the instance behind `c`, catching panics: a panic is reported as fmi2Error
 /// with a message (a bug in msqs), never unwound into the master.
 unsafe fn with_instance(
@@ -76,7 +130,8 @@ unsafe fn with_instance(
     function: &str,
     body: impl FnOnce(&mut Instance) -> Result<Status, Failure>,
 ) -> fmi2Status {
-    if c.is_null() {
+    if c.is_null() || !is_live(&LIVE_INSTANCES, c) {
+        // A null, freed or foreign instance: nothing to log through (its logger is gone).
         return fmi2Status_fmi2Error;
     }
     let instance = &mut *(c as *mut Instance);
@@ -218,7 +273,11 @@ pub unsafe extern "C" fn fmi2Instantiate(
         let boxed_logger: super::instance::Logger =
             Box::new(move |status, category, message| logger.log(status, category, message));
         match Instance::instantiate(&name, &guid, &directory, boxed_logger, loggingOn != 0) {
-            Ok(instance) => Box::into_raw(Box::new(instance)) as fmi2Component,
+            Ok(instance) => {
+                let c = Box::into_raw(Box::new(instance)) as fmi2Component;
+                register(&LIVE_INSTANCES, c);
+                c
+            }
             Err(message) => {
                 // The logger moved into the failed instance's box; report through a new one.
                 let again = MasterLogger {
@@ -241,7 +300,8 @@ const _: fmi2InstantiateTYPE = Some(fmi2Instantiate);
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2FreeInstance(c: fmi2Component) {
-    if !c.is_null() {
+    // Only a live instance is freed: a second fmi2FreeInstance of the same pointer is ignored.
+    if !c.is_null() && unregister(&LIVE_INSTANCES, c) {
         let _ = catch_unwind(|| drop(Box::from_raw(c as *mut Instance)));
     }
 }
@@ -318,39 +378,51 @@ pub unsafe extern "C" fn fmi2SetReal(
 }
 const _: fmi2SetRealTYPE = Some(fmi2SetReal);
 
-/// This FMU has Real variables only: any Integer, Boolean or String value reference is wrong.
-fn no_variables(function: &str, n: usize) -> Result<Status, Failure> {
-    if n == 0 {
-        Ok(Status::Ok)
-    } else {
-        Err(failure(
-            function,
-            "this FMU has no variables of this type (all its variables are Real)",
-        ))
-    }
-}
-
 #[no_mangle]
 pub unsafe extern "C" fn fmi2GetInteger(
     c: fmi2Component,
-    _vr: *const fmi2ValueReference,
+    vr: *const fmi2ValueReference,
     nvr: usize,
-    _value: *mut fmi2Integer,
+    value: *mut fmi2Integer,
 ) -> fmi2Status {
-    with_instance(c, "fmi2GetInteger", |_| no_variables("fmi2GetInteger", nvr))
+    const F: &str = "fmi2GetInteger";
+    with_instance(c, F, |i| {
+        let vrs = slice(vr, nvr).map_err(|f| named(F, f))?;
+        let out = slice_mut(value, nvr).map_err(|f| named(F, f))?;
+        i.get_integer(vrs, out)
+    })
 }
 const _: fmi2GetIntegerTYPE = Some(fmi2GetInteger);
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2GetBoolean(
     c: fmi2Component,
-    _vr: *const fmi2ValueReference,
+    vr: *const fmi2ValueReference,
     nvr: usize,
-    _value: *mut fmi2Boolean,
+    value: *mut fmi2Boolean,
 ) -> fmi2Status {
-    with_instance(c, "fmi2GetBoolean", |_| no_variables("fmi2GetBoolean", nvr))
+    const F: &str = "fmi2GetBoolean";
+    with_instance(c, F, |i| {
+        let vrs = slice(vr, nvr).map_err(|f| named(F, f))?;
+        let out = slice_mut(value, nvr).map_err(|f| named(F, f))?;
+        let mut values = vec![false; nvr];
+        let status = i.get_boolean(vrs, &mut values)?;
+        for (slot, v) in out.iter_mut().zip(values) {
+            *slot = v as fmi2Boolean; // fmi2True = 1, fmi2False = 0
+        }
+        Ok(status)
+    })
 }
 const _: fmi2GetBooleanTYPE = Some(fmi2GetBoolean);
+
+/// This FMU has no String variables: any value reference is wrong.
+fn no_variables(function: &str, n: usize) -> Result<Status, Failure> {
+    if n == 0 {
+        Ok(Status::Ok)
+    } else {
+        Err(failure(function, "this FMU has no String variables"))
+    }
+}
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2GetString(
@@ -366,22 +438,33 @@ const _: fmi2GetStringTYPE = Some(fmi2GetString);
 #[no_mangle]
 pub unsafe extern "C" fn fmi2SetInteger(
     c: fmi2Component,
-    _vr: *const fmi2ValueReference,
+    vr: *const fmi2ValueReference,
     nvr: usize,
-    _value: *const fmi2Integer,
+    value: *const fmi2Integer,
 ) -> fmi2Status {
-    with_instance(c, "fmi2SetInteger", |_| no_variables("fmi2SetInteger", nvr))
+    const F: &str = "fmi2SetInteger";
+    with_instance(c, F, |i| {
+        let vrs = slice(vr, nvr).map_err(|f| named(F, f))?;
+        let values = slice(value, nvr).map_err(|f| named(F, f))?;
+        i.set_integer(vrs, values)
+    })
 }
 const _: fmi2SetIntegerTYPE = Some(fmi2SetInteger);
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2SetBoolean(
     c: fmi2Component,
-    _vr: *const fmi2ValueReference,
+    vr: *const fmi2ValueReference,
     nvr: usize,
-    _value: *const fmi2Boolean,
+    value: *const fmi2Boolean,
 ) -> fmi2Status {
-    with_instance(c, "fmi2SetBoolean", |_| no_variables("fmi2SetBoolean", nvr))
+    const F: &str = "fmi2SetBoolean";
+    with_instance(c, F, |i| {
+        let vrs = slice(vr, nvr).map_err(|f| named(F, f))?;
+        let values = slice(value, nvr).map_err(|f| named(F, f))?;
+        let values: Vec<bool> = values.iter().map(|&v| v != 0).collect();
+        i.set_boolean(vrs, &values)
+    })
 }
 const _: fmi2SetBooleanTYPE = Some(fmi2SetBoolean);
 
@@ -403,16 +486,17 @@ pub unsafe extern "C" fn fmi2GetFMUstate(
     c: fmi2Component,
     FMUstate: *mut fmi2FMUstate,
 ) -> fmi2Status {
-    with_instance(c, "fmi2GetFMUstate", |i| {
+    const F: &str = "fmi2GetFMUstate";
+    with_instance(c, F, |i| {
         if FMUstate.is_null() {
-            return Err(failure("fmi2GetFMUstate", "FMUstate is null"));
+            return Err(failure(F, "FMUstate is null"));
         }
         let snapshot = i.snapshot();
         if (*FMUstate).is_null() {
-            *FMUstate = Box::into_raw(Box::new(snapshot)) as fmi2FMUstate;
+            *FMUstate = new_state(snapshot);
         } else {
             // Overwrite the state the master passed back in.
-            *((*FMUstate) as *mut Snapshot) = snapshot;
+            *live_state(F, *FMUstate)? = snapshot;
         }
         Ok(Status::Ok)
     })
@@ -421,12 +505,8 @@ const _: fmi2GetFMUstateTYPE = Some(fmi2GetFMUstate);
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2SetFMUstate(c: fmi2Component, FMUstate: fmi2FMUstate) -> fmi2Status {
-    with_instance(c, "fmi2SetFMUstate", |i| {
-        if FMUstate.is_null() {
-            return Err(failure("fmi2SetFMUstate", "FMUstate is null"));
-        }
-        i.restore(&*(FMUstate as *const Snapshot))
-    })
+    const F: &str = "fmi2SetFMUstate";
+    with_instance(c, F, |i| i.restore(live_state(F, FMUstate)?))
 }
 const _: fmi2SetFMUstateTYPE = Some(fmi2SetFMUstate);
 
@@ -435,11 +515,19 @@ pub unsafe extern "C" fn fmi2FreeFMUstate(
     c: fmi2Component,
     FMUstate: *mut fmi2FMUstate,
 ) -> fmi2Status {
-    with_instance(c, "fmi2FreeFMUstate", |_| {
-        if !FMUstate.is_null() && !(*FMUstate).is_null() {
-            drop(Box::from_raw(*FMUstate as *mut Snapshot));
-            *FMUstate = ptr::null_mut();
+    const F: &str = "fmi2FreeFMUstate";
+    with_instance(c, F, |_| {
+        if FMUstate.is_null() || (*FMUstate).is_null() {
+            return Ok(Status::Ok); // nothing to free
         }
+        if !unregister(&LIVE_STATES, *FMUstate) {
+            return Err(failure(
+                F,
+                "FMUstate is not a live state of this FMU (freed already?): nothing was freed",
+            ));
+        }
+        drop(Box::from_raw(*FMUstate as *mut Snapshot));
+        *FMUstate = ptr::null_mut();
         Ok(Status::Ok)
     })
 }
@@ -451,14 +539,12 @@ pub unsafe extern "C" fn fmi2SerializedFMUstateSize(
     FMUstate: fmi2FMUstate,
     size: *mut usize,
 ) -> fmi2Status {
-    with_instance(c, "fmi2SerializedFMUstateSize", |_| {
-        if FMUstate.is_null() || size.is_null() {
-            return Err(failure(
-                "fmi2SerializedFMUstateSize",
-                "FMUstate or size is null",
-            ));
+    const F: &str = "fmi2SerializedFMUstateSize";
+    with_instance(c, F, |_| {
+        if size.is_null() {
+            return Err(failure(F, "size is null"));
         }
-        *size = state::serialize(&*(FMUstate as *const Snapshot)).len();
+        *size = state::serialize(live_state(F, FMUstate)?).len();
         Ok(Status::Ok)
     })
 }
@@ -473,10 +559,7 @@ pub unsafe extern "C" fn fmi2SerializeFMUstate(
 ) -> fmi2Status {
     const F: &str = "fmi2SerializeFMUstate";
     with_instance(c, F, |_| {
-        if FMUstate.is_null() {
-            return Err(failure(F, "FMUstate is null"));
-        }
-        let bytes = state::serialize(&*(FMUstate as *const Snapshot));
+        let bytes = state::serialize(live_state(F, FMUstate)?);
         if size < bytes.len() {
             return Err(failure(
                 F,
@@ -506,14 +589,18 @@ pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
             return Err(failure(F, "FMUstate is null"));
         }
         let bytes = slice(serializedState as *const u8, size).map_err(|f| named(F, f))?;
-        let snapshot = state::deserialize(bytes).map_err(|e| failure(F, &e))?;
+        let snapshot = state::deserialize(bytes, i.guid())
+            .map_err(|e| failure(F, &format!("the state was refused: {e}")))?;
         if !i.fits(&snapshot) {
-            return Err(failure(F, "the state belongs to a different FMU"));
+            return Err(failure(
+                F,
+                "the state was refused: its arrays do not fit this FMU",
+            ));
         }
         if (*FMUstate).is_null() {
-            *FMUstate = Box::into_raw(Box::new(snapshot)) as fmi2FMUstate;
+            *FMUstate = new_state(snapshot);
         } else {
-            *((*FMUstate) as *mut Snapshot) = snapshot;
+            *live_state(F, *FMUstate)? = snapshot;
         }
         Ok(Status::Ok)
     })
@@ -611,17 +698,23 @@ pub unsafe extern "C" fn fmi2CancelStep(c: fmi2Component) -> fmi2Status {
 }
 const _: fmi2CancelStepTYPE = Some(fmi2CancelStep);
 
+/// A status kind this FMU does not provide: fmi2Discard (FMI 2.0 section 4.2.3).
+fn unavailable(function: &str, what: &str) -> Result<Status, Failure> {
+    Err(Failure {
+        status: Status::Discard,
+        message: format!("{function}: {what} is not available"),
+    })
+}
+
 #[no_mangle]
 pub unsafe extern "C" fn fmi2GetStatus(
     c: fmi2Component,
     _s: fmi2StatusKind,
     _value: *mut fmi2Status,
 ) -> fmi2Status {
-    with_instance(c, "fmi2GetStatus", |_| {
-        Err(failure(
-            "fmi2GetStatus",
-            "no asynchronous step status (steps never return fmi2Pending)",
-        ))
+    const F: &str = "fmi2GetStatus";
+    with_instance(c, F, |_| {
+        unavailable(F, "no status (steps never return fmi2Pending)")
     })
 }
 const _: fmi2GetStatusTYPE = Some(fmi2GetStatus);
@@ -635,12 +728,12 @@ pub unsafe extern "C" fn fmi2GetRealStatus(
     const F: &str = "fmi2GetRealStatus";
     with_instance(c, F, |i| {
         if s != fmi2StatusKind_fmi2LastSuccessfulTime {
-            return Err(failure(F, "only fmi2LastSuccessfulTime is available"));
+            return unavailable(F, "only fmi2LastSuccessfulTime; this status kind");
         }
         if value.is_null() {
             return Err(failure(F, "value is null"));
         }
-        *value = i.time();
+        *value = i.last_successful_time();
         Ok(Status::Ok)
     })
 }
@@ -652,12 +745,8 @@ pub unsafe extern "C" fn fmi2GetIntegerStatus(
     _s: fmi2StatusKind,
     _value: *mut fmi2Integer,
 ) -> fmi2Status {
-    with_instance(c, "fmi2GetIntegerStatus", |_| {
-        Err(failure(
-            "fmi2GetIntegerStatus",
-            "no integer status is defined",
-        ))
-    })
+    const F: &str = "fmi2GetIntegerStatus";
+    with_instance(c, F, |_| unavailable(F, "no integer status"))
 }
 const _: fmi2GetIntegerStatusTYPE = Some(fmi2GetIntegerStatus);
 
@@ -668,14 +757,15 @@ pub unsafe extern "C" fn fmi2GetBooleanStatus(
     value: *mut fmi2Boolean,
 ) -> fmi2Status {
     const F: &str = "fmi2GetBooleanStatus";
-    with_instance(c, F, |_| {
+    with_instance(c, F, |i| {
         if s != fmi2StatusKind_fmi2Terminated {
-            return Err(failure(F, "only fmi2Terminated is available"));
+            return unavailable(F, "only fmi2Terminated; this status kind");
         }
         if value.is_null() {
             return Err(failure(F, "value is null"));
         }
-        *value = 0; // the mooring never asks the master to stop
+        // True after a step that failed with solver.on_failure = 1 (stop).
+        *value = i.terminated() as fmi2Boolean;
         Ok(Status::Ok)
     })
 }
@@ -687,11 +777,9 @@ pub unsafe extern "C" fn fmi2GetStringStatus(
     _s: fmi2StatusKind,
     _value: *mut fmi2String,
 ) -> fmi2Status {
-    with_instance(c, "fmi2GetStringStatus", |_| {
-        Err(failure(
-            "fmi2GetStringStatus",
-            "no string status is defined (steps never pend)",
-        ))
+    const F: &str = "fmi2GetStringStatus";
+    with_instance(c, F, |_| {
+        unavailable(F, "no string status (steps never pend)")
     })
 }
 const _: fmi2GetStringStatusTYPE = Some(fmi2GetStringStatus);

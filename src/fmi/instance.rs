@@ -5,14 +5,19 @@
 //! Behaviour: outputs always reflect the latest inputs (direct feedthrough: reading an output
 //! after fmi2SetReal re-solves if needed); nothing is recomputed that is not needed (no re-solve
 //! when inputs did not change; the stiffness only when a `K` output or a directional derivative
-//! is read). A failed solve is fmi2Discard, logged with the reason, and the last good solution
-//! stays (the next step starts from it). Bad arguments and calls in the wrong state are
+//! is read). A pose that cannot be solved keeps the last good solution (the next step starts
+//! from it) and sets `solver.ok` false; fmi2DoStep then returns fmi2Discard and sets
+//! fmi2Terminated (`solver.on_failure` = 1, stop) or fmi2Warning (2, hold), and reading the
+//! outputs stays fmi2OK (fmi2Warning when the read itself made the failed solve), so no master
+//! loses its results or retries for ever. Bad arguments and calls in the wrong state are
 //! fmi2Error, logged, and change nothing: the instance stays in its state and keeps working.
 #![allow(non_snake_case)]
 
 use std::path::{Path, PathBuf};
 
-use super::variables::{self, Binding, BuildOptions, Causality, InputMode, LineQuantity, Variable};
+use super::variables::{
+    self, Binding, BuildOptions, Causality, InputMode, LineQuantity, OnFailure, VarType, Variable,
+};
 use crate::deck::{self, Deck};
 use crate::equilibrium::{Equilibrium, Solution, WarmState};
 use crate::model::{EnvironmentSettings, System};
@@ -72,7 +77,7 @@ pub struct Failure {
 }
 
 impl Failure {
-    fn error(message: impl Into<String>) -> Failure {
+    pub(super) fn error(message: impl Into<String>) -> Failure {
         Failure {
             status: Status::Error,
             message: message.into(),
@@ -84,15 +89,17 @@ impl Failure {
 pub type Logger = Box<dyn FnMut(Status, &str, &str) + Send>;
 
 /// The linearisation at the current solution, computed on demand.
-struct Linearization {
-    nodes: NodeStiffness,
+pub(super) struct Linearization {
+    pub(super) nodes: NodeStiffness,
     /// K_body and the arms' reference point (pose inputs only).
-    body: Option<[[f64; 6]; 6]>,
+    pub(super) body: Option<[[f64; 6]; 6]>,
 }
 
 /// A saved FMU state (fmi2GetFMUstate): everything that determines what happens next.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Snapshot {
+    /// The GUID of the FMU that saved it (a state restores only into the same FMU).
+    pub guid: String,
     pub phase: Phase,
     pub time: f64,
     /// Value of every parameter and input, by value reference - 1 (outputs: unused).
@@ -106,9 +113,10 @@ pub struct Snapshot {
 }
 
 /// Where the inputs sit among the variables (fixed by the variable table).
-struct InputIndex {
+#[derive(Clone)]
+pub(super) struct InputIndex {
     /// The Vessel nodes, in deck order.
-    vessel_nodes: Vec<usize>,
+    pub(super) vessel_nodes: Vec<usize>,
     /// Per Vessel node, the variable indices of its x, y, z inputs (nodes mode).
     node_inputs: Vec<[usize; 3]>,
     /// Variable indices of the pose inputs x, y, z, roll, pitch, yaw (pose mode).
@@ -145,34 +153,41 @@ impl InputIndex {
 }
 
 pub struct Instance {
-    name: String,
-    index: InputIndex,
-    logger: Logger,
-    logging_on: bool,
-    phase: Phase,
-    deck: Deck,
-    options: BuildOptions,
-    variables: Vec<Variable>,
-    values: Vec<f64>,
-    equilibrium: Equilibrium,
+    pub(super) name: String,
+    /// The FMU's GUID (checked at fmi2Instantiate; saved states carry it).
+    pub(super) guid: String,
+    pub(super) index: InputIndex,
+    pub(super) logger: Logger,
+    pub(super) logging_on: bool,
+    pub(super) phase: Phase,
+    pub(super) deck: Deck,
+    pub(super) options: BuildOptions,
+    pub(super) variables: Vec<Variable>,
+    pub(super) values: Vec<f64>,
+    pub(super) equilibrium: Equilibrium,
     /// Whether warm solves use the first-order predictor (see [`Instance::set_predictor`]).
-    predictor: bool,
+    pub(super) predictor: bool,
     /// The last good solution.
-    solution: Option<Solution>,
+    pub(super) solution: Option<Solution>,
     /// `solution` reflects the current inputs and parameters.
-    solved: bool,
+    pub(super) solved: bool,
     /// Parameters changed: the system must be rebuilt before the next solve.
-    rebuild: bool,
-    linearization: Option<Linearization>,
+    pub(super) rebuild: bool,
+    pub(super) linearization: Option<Linearization>,
     /// Line forces at each node and the platform load of the current solution, computed at
     /// the first read after each solve.
-    loads: Option<(Vec<[f64; 3]>, [f64; 6])>,
+    pub(super) loads: Option<(Vec<[f64; 3]>, [f64; 6])>,
     /// The pose (about the reference point) at which `solution` was solved: moments, K_body
     /// and directional derivatives belong to it, not to inputs that could not be solved.
-    solved_pose: ([f64; 3], Pose),
+    pub(super) solved_pose: ([f64; 3], Pose),
     /// The current inputs were tried and could not be solved (cleared when an input changes).
-    failed: Option<String>,
-    time: f64,
+    pub(super) failed: Option<String>,
+    pub(super) time: f64,
+    /// A step failed with `solver.on_failure` = stop: fmi2Terminated is true, and
+    /// fmi2LastSuccessfulTime is the start of that step (cleared by a solved step).
+    pub(super) terminated: bool,
+    /// Outer tolerance override for internal re-solves (central differences).
+    pub(super) tolerance: Option<f64>,
 }
 
 /// fmuResourceLocation (a `file:` URI; fmpy sends `file:///.../resources`, other masters add a
@@ -261,6 +276,7 @@ impl Instance {
         Ok(Instance {
             index: InputIndex::new(&system, &variables),
             name: name.to_string(),
+            guid: guid.to_string(),
             logger,
             logging_on,
             phase: Phase::Instantiated,
@@ -278,6 +294,8 @@ impl Instance {
             solved_pose: ([0.0; 3], Pose::default()),
             failed: None,
             time: 0.0,
+            terminated: false,
+            tolerance: None,
         })
     }
 
@@ -287,6 +305,21 @@ impl Instance {
     pub fn set_predictor(&mut self, on: bool) {
         self.predictor = on;
         self.equilibrium.set_predictor(on);
+    }
+
+    /// Sets the outer and element solver tolerances (default: the deck's and 1e-9). Not an
+    /// FMI variable: tests set it to difference the FMU's outputs to more digits.
+    #[doc(hidden)]
+    pub fn set_tolerance(&mut self, tolerance: f64) {
+        self.tolerance = Some(tolerance);
+        let mut settings = self.equilibrium.system().settings;
+        settings.tolerance = tolerance;
+        self.equilibrium.set_solver_settings(settings);
+        self.equilibrium
+            .set_element_options(crate::element::ElementOptions {
+                tolerance,
+                ..Default::default()
+            });
     }
 
     /// The instance name given at fmi2Instantiate.
@@ -371,6 +404,9 @@ impl Instance {
             .collect();
         self.equilibrium = Equilibrium::new(system);
         self.equilibrium.set_predictor(self.predictor);
+        if let Some(tolerance) = self.tolerance {
+            self.set_tolerance(tolerance);
+        }
         self.solution = None;
         self.solved = false;
         self.rebuild = false;
@@ -379,6 +415,7 @@ impl Instance {
         self.solved_pose = ([0.0; 3], Pose::default());
         self.failed = None;
         self.time = 0.0;
+        self.terminated = false;
         self.phase = Phase::Instantiated;
         Ok(Status::Ok)
     }
@@ -388,8 +425,7 @@ impl Instance {
             .and_then(|i| self.variables.get(i as usize))
             .ok_or_else(|| {
                 Failure::error(format!(
-                    "{function}: value reference {vr} is not a Real variable of this FMU \
-                     (1..={})",
+                    "{function}: value reference {vr} is not a variable of this FMU (1..={})",
                     self.variables.len()
                 ))
             })
@@ -397,7 +433,29 @@ impl Instance {
 
     /// fmi2SetReal: all values are checked (finite, settable now) before any is applied.
     pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Result<Status, Failure> {
-        const F: &str = "fmi2SetReal";
+        self.set_values("fmi2SetReal", VarType::Real, vrs, values)
+    }
+
+    /// fmi2SetInteger (`solver.on_failure`).
+    pub fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> Result<Status, Failure> {
+        let values: Vec<f64> = values.iter().map(|&v| v as f64).collect();
+        self.set_values("fmi2SetInteger", VarType::Integer, vrs, &values)
+    }
+
+    /// fmi2SetBoolean: this FMU has no Boolean parameter or input.
+    pub fn set_boolean(&mut self, vrs: &[u32], values: &[bool]) -> Result<Status, Failure> {
+        let values: Vec<f64> = values.iter().map(|&v| v as u8 as f64).collect();
+        self.set_values("fmi2SetBoolean", VarType::Boolean, vrs, &values)
+    }
+
+    fn set_values(
+        &mut self,
+        function: &str,
+        kind: VarType,
+        vrs: &[u32],
+        values: &[f64],
+    ) -> Result<Status, Failure> {
+        let F = function;
         self.require(
             F,
             &[
@@ -407,7 +465,8 @@ impl Instance {
             ],
         )?;
         for (&vr, &value) in vrs.iter().zip(values) {
-            let v = self.variable(F, vr)?;
+            let v = self.variable_of(F, vr, kind)?;
+            let tunable = v.binding == Binding::OnFailure;
             match v.causality {
                 Causality::Output => {
                     return Err(Failure::error(format!(
@@ -415,7 +474,7 @@ impl Instance {
                         v.name
                     )))
                 }
-                Causality::Parameter if self.phase == Phase::StepComplete => {
+                Causality::Parameter if self.phase == Phase::StepComplete && !tunable => {
                     return Err(Failure::error(format!(
                         "{F}: {} is a fixed parameter; it can be set only before \
                          fmi2ExitInitializationMode",
@@ -438,6 +497,9 @@ impl Instance {
             let index = vr as usize - 1;
             if self.values[index] != value {
                 self.values[index] = value;
+                if self.variables[index].binding == Binding::OnFailure {
+                    continue; // changes what a failed step returns, not the solution
+                }
                 self.solved = false;
                 self.failed = None;
                 if self.variables[index].causality == Causality::Parameter {
@@ -448,8 +510,30 @@ impl Instance {
         Ok(Status::Ok)
     }
 
+    /// The variable with value reference `vr`, which must be of type `kind`.
+    fn variable_of(&self, function: &str, vr: u32, kind: VarType) -> Result<&Variable, Failure> {
+        let v = self.variable(function, vr)?;
+        if v.kind != kind {
+            return Err(Failure::error(format!(
+                "{function}: value reference {vr} is {} ({:?}), not a {kind:?} variable",
+                v.name, v.kind
+            )));
+        }
+        Ok(v)
+    }
+
+    /// What a failed pose does (`solver.on_failure`).
+    pub fn on_failure(&self) -> OnFailure {
+        self.values
+            .iter()
+            .zip(&self.variables)
+            .find(|(_, v)| v.binding == Binding::OnFailure)
+            .and_then(|(&x, _)| OnFailure::from_code(x))
+            .unwrap_or(OnFailure::Stop)
+    }
+
     /// The system with the current parameter values.
-    fn rebuild_system(&mut self) -> Result<(), Failure> {
+    pub(super) fn rebuild_system(&mut self) -> Result<(), Failure> {
         let mut options = self.options.clone();
         let mut lengths = Vec::new();
         for (v, &value) in self.variables.iter().zip(&self.values) {
@@ -466,7 +550,17 @@ impl Instance {
         for (element, L) in lengths {
             system.elements[element].properties.L = L;
         }
+        if let Some(tolerance) = self.tolerance {
+            system.settings.tolerance = tolerance;
+        }
         self.equilibrium = Equilibrium::new(system);
+        if let Some(tolerance) = self.tolerance {
+            self.equilibrium
+                .set_element_options(crate::element::ElementOptions {
+                    tolerance,
+                    ..Default::default()
+                });
+        }
         self.equilibrium.set_predictor(self.predictor);
         self.rebuild = false;
         Ok(())
@@ -522,7 +616,7 @@ impl Instance {
     }
 
     /// The position of the reference point at the solved pose (moments are about it).
-    fn reference_now(&self) -> [f64; 3] {
+    pub(super) fn reference_now(&self) -> [f64; 3] {
         let (reference, pose) = self.solved_pose;
         [0, 1, 2].map(|i| reference[i] + pose.translation[i])
     }
@@ -589,7 +683,7 @@ impl Instance {
         }
     }
 
-    fn ensure_linearized(&mut self, function: &str) -> Result<(), Failure> {
+    pub(super) fn ensure_linearized(&mut self, function: &str) -> Result<(), Failure> {
         if self.linearization.is_some() {
             return Ok(());
         }
@@ -614,9 +708,41 @@ impl Instance {
     }
 
     /// fmi2GetReal. Parameters and inputs read back their values; outputs come from a solve
-    /// at the current inputs (made now if needed).
+    /// at the current inputs (made now if needed). If the current inputs cannot be solved, the
+    /// outputs are the last good solution's with `solver.ok` false: fmi2Warning (logged) when
+    /// this read made the failed solve, fmi2OK when the failure was already reported.
     pub fn get_real(&mut self, vrs: &[u32], out: &mut [f64]) -> Result<Status, Failure> {
-        const F: &str = "fmi2GetReal";
+        self.read_values("fmi2GetReal", VarType::Real, vrs, out)
+    }
+
+    /// fmi2GetInteger (`solver.on_failure`, `solver.iterations`).
+    pub fn get_integer(&mut self, vrs: &[u32], out: &mut [i32]) -> Result<Status, Failure> {
+        let mut values = vec![0.0; vrs.len()];
+        let status = self.read_values("fmi2GetInteger", VarType::Integer, vrs, &mut values)?;
+        for (slot, v) in out.iter_mut().zip(values) {
+            *slot = v.clamp(i32::MIN as f64, i32::MAX as f64) as i32;
+        }
+        Ok(status)
+    }
+
+    /// fmi2GetBoolean (`solver.ok`).
+    pub fn get_boolean(&mut self, vrs: &[u32], out: &mut [bool]) -> Result<Status, Failure> {
+        let mut values = vec![0.0; vrs.len()];
+        let status = self.read_values("fmi2GetBoolean", VarType::Boolean, vrs, &mut values)?;
+        for (slot, v) in out.iter_mut().zip(values) {
+            *slot = v != 0.0;
+        }
+        Ok(status)
+    }
+
+    fn read_values(
+        &mut self,
+        function: &str,
+        kind: VarType,
+        vrs: &[u32],
+        out: &mut [f64],
+    ) -> Result<Status, Failure> {
+        let F = function;
         self.require(
             F,
             &[
@@ -628,7 +754,7 @@ impl Instance {
         let mut needs_solution = false;
         let mut needs_stiffness = false;
         for &vr in vrs {
-            let v = self.variable(F, vr)?;
+            let v = self.variable_of(F, vr, kind)?;
             if v.causality == Causality::Output {
                 needs_solution = true;
                 needs_stiffness |= matches!(v.binding, Binding::Stiffness { .. });
@@ -636,13 +762,7 @@ impl Instance {
         }
         let mut status = Status::Ok;
         if needs_solution && self.phase != Phase::Terminated {
-            if let Err(f) = self.ensure_solved(F) {
-                if f.status == Status::Error {
-                    return Err(f);
-                }
-                self.log(f.status, &f.message);
-                status = f.status;
-            }
+            status = self.solve_for_read(F)?;
         }
         if needs_solution && self.solution.is_none() {
             return Err(Failure::error(format!("{F}: there is no solution yet")));
@@ -671,6 +791,24 @@ impl Instance {
             *slot = self.value(vr as usize - 1);
         }
         Ok(status)
+    }
+
+    /// Solves at the current inputs for a read (fmi2Get*, directional derivatives): Ok, or
+    /// Warning (logged) if this solve failed and the last good solution stands in; Ok again
+    /// on later reads of the same failed inputs (`solver.ok` says it); Error if there is no
+    /// good solution at all.
+    pub(super) fn solve_for_read(&mut self, function: &str) -> Result<Status, Failure> {
+        let reported = self.failed.is_some();
+        match self.ensure_solved(function) {
+            Ok(status) => Ok(status),
+            Err(f) if f.status == Status::Error => Err(f),
+            Err(_) if reported => Ok(Status::Ok),
+            Err(f) => {
+                let message = format!("{}; solver.ok is false", f.message);
+                self.log(Status::Warning, &message);
+                Ok(Status::Warning)
+            }
+        }
     }
 
     /// The value of variable `index` (0-based) from the values and the last solution.
@@ -706,12 +844,16 @@ impl Instance {
             Binding::BodyLoad { dof } => self.loads.as_ref().expect("computed by get_real").1[dof],
             Binding::Iterations => s.iterations as f64,
             Binding::Residual => s.residual,
+            Binding::Ok => (self.solved && self.failed.is_none()) as u8 as f64,
             _ => self.values[index],
         }
     }
 
     /// fmi2DoStep: the quasi-static mooring has no state of its own in time; each step solves
-    /// at the current inputs (warm-started), unless they did not change.
+    /// at the current inputs (warm-started), unless they did not change. A pose that cannot be
+    /// solved: with `solver.on_failure` = stop, fmi2Discard with fmi2Terminated set and the
+    /// last successful time at the start of this step; with hold, fmi2Warning and the step
+    /// completes. Either way the outputs hold the last good solution and `solver.ok` is false.
     pub fn do_step(&mut self, current: f64, step: f64) -> Result<Status, Failure> {
         const F: &str = "fmi2DoStep";
         self.require(F, &[Phase::StepComplete])?;
@@ -721,137 +863,57 @@ impl Instance {
                  must be finite, the step >= 0"
             )));
         }
-        self.ensure_solved(F)?;
-        self.time = current + step;
-        Ok(Status::Ok)
+        match self.ensure_solved(F) {
+            Ok(status) => {
+                self.terminated = false;
+                self.time = current + step;
+                Ok(status)
+            }
+            Err(f) if f.status == Status::Error => Err(f),
+            Err(f) => match self.on_failure() {
+                OnFailure::Stop => {
+                    self.terminated = true;
+                    self.time = current;
+                    Err(Failure {
+                        status: Status::Discard,
+                        message: format!(
+                            "{} (step from t = {current} s); solver.on_failure = 1 (stop): \
+                             fmi2Terminated is set, the last successful time is {current} s",
+                            f.message
+                        ),
+                    })
+                }
+                OnFailure::Hold => {
+                    self.terminated = false;
+                    self.time = current + step;
+                    self.log(
+                        Status::Warning,
+                        &format!(
+                            "{} (step from t = {current} s); solver.on_failure = 2 (hold): the \
+                             outputs hold the last good solution, solver.ok is false",
+                            f.message
+                        ),
+                    );
+                    Ok(Status::Warning)
+                }
+            },
+        }
     }
 
-    /// The time of the last completed step [s].
-    pub fn time(&self) -> f64 {
+    /// fmi2GetBooleanStatus(fmi2Terminated): whether a step failed with on_failure = stop.
+    pub fn terminated(&self) -> bool {
+        self.terminated
+    }
+
+    /// fmi2GetRealStatus(fmi2LastSuccessfulTime) [s].
+    pub fn last_successful_time(&self) -> f64 {
         self.time
-    }
-
-    /// fmi2GetDirectionalDerivative: d(unknowns)/d(knowns) . dv for vessel loads (or the
-    /// platform load) with respect to the position (or pose) inputs: the stiffness, negated.
-    pub fn directional_derivative(
-        &mut self,
-        unknowns: &[u32],
-        knowns: &[u32],
-        dv_known: &[f64],
-        dv_unknown: &mut [f64],
-    ) -> Result<Status, Failure> {
-        const F: &str = "fmi2GetDirectionalDerivative";
-        self.require(
-            F,
-            &[
-                Phase::InitializationMode,
-                Phase::StepComplete,
-                Phase::Terminated,
-            ],
-        )?;
-        for &vr in unknowns {
-            let v = self.variable(F, vr)?;
-            if !matches!(
-                v.binding,
-                Binding::VesselLoad { .. } | Binding::BodyLoad { .. }
-            ) {
-                return Err(Failure::error(format!(
-                    "{F}: unknown {} is not a vessel or platform load; directional \
-                     derivatives are provided for the loads only",
-                    v.name
-                )));
-            }
-        }
-        for &vr in knowns {
-            let v = self.variable(F, vr)?;
-            if v.causality != Causality::Input {
-                return Err(Failure::error(format!(
-                    "{F}: known {} is not an input",
-                    v.name
-                )));
-            }
-        }
-        if dv_known.iter().any(|x| !x.is_finite()) {
-            return Err(Failure::error(format!("{F}: dvKnown is not finite")));
-        }
-        let mut status = Status::Ok;
-        if self.phase != Phase::Terminated {
-            if let Err(f) = self.ensure_solved(F) {
-                if f.status == Status::Error {
-                    return Err(f);
-                }
-                self.log(f.status, &f.message);
-                status = f.status;
-            }
-        }
-        self.ensure_linearized(F)?;
-        for (slot, &u) in dv_unknown.iter_mut().zip(unknowns) {
-            *slot = knowns
-                .iter()
-                .zip(dv_known)
-                .map(|(&k, &dv)| self.derivative(u as usize - 1, k as usize - 1) * dv)
-                .sum();
-        }
-        Ok(status)
-    }
-
-    /// d(output `unknown`)/d(input `known`) (0-based variable indices).
-    fn derivative(&self, unknown: usize, known: usize) -> f64 {
-        let l = self.linearization.as_ref().expect("linearized");
-        let vessels = &l.nodes.nodes;
-        let slot = |node: usize| vessels.iter().position(|&v| v == node).expect("vessel");
-        let solution = self.solution.as_ref().expect("solved");
-        let (_, pose) = self.solved_pose;
-        let now = self.reference_now();
-        // dF_k/dx_j = -K_kj; the rows of an unknown as a function of the 3n node coordinates.
-        let node_row = |k: usize, axis: usize| -> Vec<f64> {
-            l.nodes.matrix[3 * k + axis].iter().map(|x| -x).collect()
-        };
-        match (
-            self.variables[unknown].binding,
-            self.variables[known].binding,
-        ) {
-            (Binding::VesselLoad { node, axis }, Binding::VesselPosition { node: j, axis: b }) => {
-                -l.nodes.matrix[3 * slot(node) + axis][3 * slot(j) + b]
-            }
-            (Binding::VesselLoad { node, axis }, Binding::Pose { dof }) => {
-                // dx_j/dq: translation -> identity; rotation -> omega x r_j, omega = E dq.
-                let row = node_row(slot(node), axis);
-                let mut sum = 0.0;
-                for (j, &v) in vessels.iter().enumerate() {
-                    let r = [0, 1, 2].map(|i| solution.positions[v][i] - now[i]);
-                    let dx = if dof < 3 {
-                        let mut e = [0.0; 3];
-                        e[dof] = 1.0;
-                        e
-                    } else {
-                        let w = euler_rate_axis(&pose, dof - 3);
-                        [
-                            w[1] * r[2] - w[2] * r[1],
-                            w[2] * r[0] - w[0] * r[2],
-                            w[0] * r[1] - w[1] * r[0],
-                        ]
-                    };
-                    sum += (0..3).map(|b| row[3 * j + b] * dx[b]).sum::<f64>();
-                }
-                sum
-            }
-            (Binding::BodyLoad { dof: i }, Binding::Pose { dof }) => {
-                let body = l.body.as_ref().expect("pose inputs have K_body");
-                if dof < 3 {
-                    -body[i][dof]
-                } else {
-                    let w = euler_rate_axis(&pose, dof - 3);
-                    -(0..3).map(|c| body[i][3 + c] * w[c]).sum::<f64>()
-                }
-            }
-            _ => 0.0,
-        }
     }
 
     /// fmi2GetFMUstate.
     pub fn snapshot(&self) -> Snapshot {
         Snapshot {
+            guid: self.guid.clone(),
             phase: self.phase,
             time: self.time,
             values: self.values.clone(),
@@ -865,6 +927,18 @@ impl Instance {
     /// fmi2SetFMUstate: everything as it was, including the state-machine phase (masters may
     /// restore into a fresh instance).
     pub fn restore(&mut self, snapshot: &Snapshot) -> Result<Status, Failure> {
+        if snapshot.guid != self.guid {
+            return Err(Failure::error(format!(
+                "fmi2SetFMUstate: the state belongs to another FMU (saved by GUID {}, this FMU \
+                 is {})",
+                snapshot.guid, self.guid
+            )));
+        }
+        if !self.fits(snapshot) {
+            return Err(Failure::error(
+                "fmi2SetFMUstate: the state's arrays do not fit this FMU",
+            ));
+        }
         if snapshot.values.len() != self.values.len() {
             return Err(Failure::error(
                 "fmi2SetFMUstate: the state belongs to a different FMU (variable count differs)",
@@ -886,6 +960,7 @@ impl Instance {
         self.solved = snapshot.solved;
         self.solved_pose = snapshot.solved_pose;
         self.failed = None;
+        self.terminated = false;
         self.linearization = None;
         self.loads = None;
         Ok(Status::Ok)
@@ -908,6 +983,11 @@ impl Instance {
                 .is_none_or(|s| s.elements.len() == system.elements.len())
     }
 
+    /// The FMU's GUID.
+    pub fn guid(&self) -> &str {
+        &self.guid
+    }
+
     /// The code of a phase, for serialization.
     pub fn phase_code(phase: Phase) -> u8 {
         phase.code()
@@ -921,7 +1001,7 @@ impl Instance {
 
 /// The global angular-velocity axis of Euler angle `k` (0 roll, 1 pitch, 2 yaw) for
 /// R = Rz(yaw) Ry(pitch) Rx(roll): roll turns about Rz Ry e_x, pitch about Rz e_y, yaw about e_z.
-fn euler_rate_axis(pose: &Pose, k: usize) -> [f64; 3] {
+pub(super) fn euler_rate_axis(pose: &Pose, k: usize) -> [f64; 3] {
     let [_, pitch, yaw] = pose.rotation;
     let (sp, cp) = pitch.sin_cos();
     let (sy, cy) = yaw.sin_cos();
@@ -940,6 +1020,10 @@ fn check_parameter(v: &Variable, value: f64) -> Result<(), String> {
         {
             Err(format!("{} must be positive, got {value}", v.name))
         }
+        Binding::OnFailure if OnFailure::from_code(value).is_none() => Err(format!(
+            "{} must be 1 (stop) or 2 (hold), got {value}",
+            v.name
+        )),
         _ => Ok(()),
     }
 }

@@ -1,5 +1,9 @@
 //! Serialized FMU states (fmi2SerializeFMUstate): a little-endian byte format that restores
-//! bit for bit. Layout: magic "MSQS", a format version, then the snapshot's fields in order.
+//! bit for bit. Layout: magic "MSQS", a format version, the GUID of the FMU that wrote it, the
+//! snapshot's fields in order, and a CRC-32 (IEEE, crate crc32fast) of all the bytes before
+//! it. The checksum is verified before anything else is read, so every single-bit error (and
+//! every error burst up to 32 bits) is refused; the GUID then refuses a state of another FMU
+//! (another deck, build options or variable table).
 #![allow(non_snake_case)]
 
 use super::instance::{Instance, Snapshot};
@@ -9,7 +13,9 @@ use crate::equilibrium::{ElementState, Solution, WarmStart, WarmState};
 use crate::vessel::Pose;
 
 const MAGIC: &[u8; 4] = b"MSQS";
-const VERSION: u32 = 2;
+const VERSION: u32 = 3;
+/// Bytes of the trailing checksum.
+const CHECKSUM: usize = 4;
 
 struct Writer(Vec<u8>);
 
@@ -143,6 +149,8 @@ pub fn serialize(s: &Snapshot) -> Vec<u8> {
     let mut w = Writer(Vec::new());
     w.0.extend_from_slice(MAGIC);
     w.0.extend_from_slice(&VERSION.to_le_bytes());
+    w.u64(s.guid.len() as u64);
+    w.0.extend_from_slice(s.guid.as_bytes());
     w.u8(Instance::phase_code(s.phase));
     w.f64(s.time);
     w.u8(s.solved as u8);
@@ -189,6 +197,8 @@ pub fn serialize(s: &Snapshot) -> Vec<u8> {
             w.f64(sol.force_scale);
         }
     }
+    let checksum = crc32fast::hash(&w.0);
+    w.0.extend_from_slice(&checksum.to_le_bytes());
     w.0
 }
 
@@ -202,16 +212,39 @@ fn read_elements(r: &mut Reader) -> Result<Vec<ElementState>, String> {
     (0..n).map(|_| r.element()).collect()
 }
 
-/// A snapshot from `serialize`'s bytes; an error says what is wrong with them.
-pub fn deserialize(bytes: &[u8]) -> Result<Snapshot, String> {
-    let mut r = Reader { bytes, at: 0 };
-    if r.take(4)? != MAGIC {
+/// A snapshot from `serialize`'s bytes, written by the FMU whose GUID is `guid`; an error
+/// says what is wrong with them (corrupted, another FMU's, another format version).
+pub fn deserialize(bytes: &[u8], guid: &str) -> Result<Snapshot, String> {
+    if bytes.len() < MAGIC.len() + CHECKSUM {
+        return Err(format!(
+            "the state is {} bytes long: too short to be an msqs FMU state",
+            bytes.len()
+        ));
+    }
+    let (body, tail) = bytes.split_at(bytes.len() - CHECKSUM);
+    if &body[..4] != MAGIC {
         return Err("not an msqs FMU state (bad magic)".to_string());
     }
+    let stored = u32::from_le_bytes(tail.try_into().expect("4 bytes"));
+    let computed = crc32fast::hash(body);
+    if stored != computed {
+        return Err(format!(
+            "the state is corrupted: its CRC-32 is {computed:08x}, it says {stored:08x}"
+        ));
+    }
+    let mut r = Reader { bytes: body, at: 4 };
     let version = u32::from_le_bytes(r.take(4)?.try_into().expect("4 bytes"));
     if version != VERSION {
         return Err(format!(
             "msqs FMU state version {version}, expected {VERSION}"
+        ));
+    }
+    let n = r.len(1)?;
+    let written_by = String::from_utf8_lossy(r.take(n)?).into_owned();
+    if written_by != guid {
+        return Err(format!(
+            "the state belongs to another FMU: it was saved by GUID {written_by}, this FMU is \
+             {guid} (another deck, build options or msqs version)"
         ));
     }
     let code = r.u8()?;
@@ -256,13 +289,14 @@ pub fn deserialize(bytes: &[u8]) -> Result<Snapshot, String> {
             force_scale: r.f64()?,
         }),
     };
-    if r.at != bytes.len() {
+    if r.at != body.len() {
         return Err(format!(
             "{} bytes left over after the state",
-            bytes.len() - r.at
+            body.len() - r.at
         ));
     }
     Ok(Snapshot {
+        guid: written_by,
         phase,
         time,
         values,

@@ -133,6 +133,34 @@ pub enum LineQuantity {
     LayLength,
 }
 
+/// The FMI type of a variable. All values are held as f64 inside the instance (an Integer is
+/// exact there, a Boolean is 0 or 1).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum VarType {
+    Real,
+    Integer,
+    Boolean,
+}
+
+/// What the master does when a pose cannot be solved (`solver.on_failure`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum OnFailure {
+    /// 1: fmi2DoStep returns fmi2Discard and asks the master to stop (fmi2Terminated).
+    Stop = 1,
+    /// 2: fmi2DoStep returns fmi2Warning; the outputs hold the last good solution.
+    Hold = 2,
+}
+
+impl OnFailure {
+    pub fn from_code(code: f64) -> Option<OnFailure> {
+        match code {
+            1.0 => Some(OnFailure::Stop),
+            2.0 => Some(OnFailure::Hold),
+            _ => None,
+        }
+    }
+}
+
 /// What a variable stands for.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Binding {
@@ -184,6 +212,10 @@ pub enum Binding {
     BodyLoad {
         dof: usize,
     },
+    /// `solver.on_failure` (Integer parameter, [`OnFailure`]).
+    OnFailure,
+    /// `solver.ok`: the outputs are the solution at the current inputs (Boolean output).
+    Ok,
     Iterations,
     Residual,
 }
@@ -195,25 +227,94 @@ pub struct Variable {
     pub value_reference: u32,
     pub description: String,
     pub causality: Causality,
-    /// The unit's name in UnitDefinitions.
+    pub kind: VarType,
+    /// The unit's name in UnitDefinitions ("" for Integer and Boolean variables).
     pub unit: &'static str,
     /// Start value (parameters and inputs).
     pub start: Option<f64>,
     pub binding: Binding,
 }
 
-/// A unit: name and SI base exponents (kg, m, s, rad).
-pub const UNITS: [(&str, [i32; 4]); 10] = [
-    ("m", [0, 1, 0, 0]),
-    ("kg/m3", [1, -3, 0, 0]),
-    ("m/s2", [0, 1, -2, 0]),
-    ("rad", [0, 0, 0, 1]),
-    ("N", [1, 1, -2, 0]),
-    ("N.m", [1, 2, -2, 0]),
-    ("N/m", [1, 0, -2, 0]),
-    ("N/rad", [1, 1, -2, -1]),
-    ("N.m/rad", [1, 2, -2, -1]),
-    ("1", [0, 0, 0, 0]),
+impl Variable {
+    /// A Real output that changes continuously with the inputs (everything but `solver.*`):
+    /// what fmi2GetDirectionalDerivative differentiates.
+    pub fn is_continuous_output(&self) -> bool {
+        self.causality == Causality::Output
+            && self.kind == VarType::Real
+            && !matches!(self.binding, Binding::Residual)
+    }
+
+    /// The display unit the modelDescription proposes for the variable, if any.
+    pub fn display_unit(&self) -> Option<&'static str> {
+        if self.kind != VarType::Real {
+            return None;
+        }
+        UNITS
+            .iter()
+            .find(|u| u.name == self.unit)
+            .and_then(|u| u.display.first())
+            .map(|d| d.0)
+    }
+}
+
+/// A unit: its name, SI base exponents (kg, m, s, rad), and display units (name, factor:
+/// value in the display unit = factor * value in the unit; the first is the one proposed).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct UnitDefinition {
+    pub name: &'static str,
+    pub exponents: [i32; 4],
+    pub display: &'static [(&'static str, f64)],
+}
+
+const DEG: f64 = 180.0 / std::f64::consts::PI;
+
+/// The units of the variables.
+pub const UNITS: [UnitDefinition; 9] = [
+    UnitDefinition {
+        name: "m",
+        exponents: [0, 1, 0, 0],
+        display: &[],
+    },
+    UnitDefinition {
+        name: "kg/m3",
+        exponents: [1, -3, 0, 0],
+        display: &[],
+    },
+    UnitDefinition {
+        name: "m/s2",
+        exponents: [0, 1, -2, 0],
+        display: &[],
+    },
+    UnitDefinition {
+        name: "rad",
+        exponents: [0, 0, 0, 1],
+        display: &[("deg", DEG)],
+    },
+    UnitDefinition {
+        name: "N",
+        exponents: [1, 1, -2, 0],
+        display: &[("kN", 1e-3), ("MN", 1e-6)],
+    },
+    UnitDefinition {
+        name: "N.m",
+        exponents: [1, 2, -2, 0],
+        display: &[("kN.m", 1e-3), ("MN.m", 1e-6)],
+    },
+    UnitDefinition {
+        name: "N/m",
+        exponents: [1, 0, -2, 0],
+        display: &[("kN/m", 1e-3)],
+    },
+    UnitDefinition {
+        name: "N/rad",
+        exponents: [1, 1, -2, -1],
+        display: &[("kN/rad", 1e-3), ("kN/deg", 1e-3 / DEG)],
+    },
+    UnitDefinition {
+        name: "N.m/rad",
+        exponents: [1, 2, -2, -1],
+        display: &[("MN.m/rad", 1e-6), ("kN.m/deg", 1e-3 / DEG)],
+    },
 ];
 
 const AXES: [&str; 3] = ["x", "y", "z"];
@@ -242,11 +343,17 @@ pub fn variables(system: &System, options: &BuildOptions) -> Vec<Variable> {
                     start: Option<f64>,
                     binding: Binding| {
         let value_reference = table.len() as u32 + 1;
+        let kind = match binding {
+            Binding::OnFailure | Binding::Iterations => VarType::Integer,
+            Binding::Ok => VarType::Boolean,
+            _ => VarType::Real,
+        };
         table.push(Variable {
             name,
             value_reference,
             description,
             causality,
+            kind,
             unit,
             start,
             binding,
@@ -462,19 +569,41 @@ pub fn variables(system: &System, options: &BuildOptions) -> Vec<Variable> {
             );
         }
     }
+    // The solver's variables: an Integer parameter, then the discrete outputs.
+    push(
+        "solver.on_failure".into(),
+        "What a pose that cannot be solved does: 1 = stop (fmi2DoStep returns fmi2Discard and \
+         asks the master to stop), 2 = hold (fmi2DoStep returns fmi2Warning, the outputs keep \
+         the last good solution and solver.ok is false)"
+            .into(),
+        Parameter,
+        "",
+        Some(OnFailure::Stop as i32 as f64),
+        Binding::OnFailure,
+    );
+    push(
+        "solver.ok".into(),
+        "The outputs are the solution at the current inputs (false: they are the last good \
+         solution's, because the current inputs could not be solved)"
+            .into(),
+        Output,
+        "",
+        None,
+        Binding::Ok,
+    );
     push(
         "solver.iterations".into(),
-        "Outer Newton iterations of the last solve".into(),
+        "Outer Newton iterations of the last good solve".into(),
         Output,
-        "1",
+        "",
         None,
         Binding::Iterations,
     );
     push(
         "solver.residual".into(),
-        "Largest node force residual of the last solve, relative to the force scale".into(),
+        "Largest node force residual of the last good solve, relative to the force scale".into(),
         Output,
-        "1",
+        "",
         None,
         Binding::Residual,
     );
@@ -491,8 +620,8 @@ pub fn guid(deck_text: &str, options: &BuildOptions, table: &[Variable]) -> Stri
     text.push_str(&options.to_text());
     for v in table {
         text.push_str(&format!(
-            "\u{0}{}|{}|{:?}|{}|{:?}",
-            v.name, v.value_reference, v.causality, v.unit, v.start
+            "\u{0}{}|{}|{:?}|{:?}|{}|{:?}",
+            v.name, v.value_reference, v.causality, v.kind, v.unit, v.start
         ));
     }
     let mut a: u64 = 0xcbf2_9ce4_8422_2325;

@@ -1,0 +1,385 @@
+//! fmi2GetDirectionalDerivative: d(unknowns)/d(knowns) . dv for every continuous output.
+//!
+//! With respect to the inputs the derivatives are analytic, by implicit differentiation of the
+//! converged equations (`stiffness.rs`): the vessel loads are -K_nodes dx, the platform loads
+//! -K_body (dt, dphi); the solved Connect coordinates and lengths move by du = -R_u^-1 R_x dx,
+//! and each element's results follow from its end-force sensitivities
+//! (`ElementSolution::result_rates`). `K[i,j]` (a second derivative of the loads) and every
+//! output with respect to a parameter (in initialization mode: the unstretched lengths,
+//! depth, rho, g, the reference point) are internal central differences, Richardson-
+//! extrapolated: (4 D(h) - D(2h))/3 from four re-solves at +-h, +-2h along the direction, at
+//! outer and element tolerances of 1e-13, each known moved by at most h = 1e-5 of its scale
+//! (m: the larger of the depth and the longest line; rad: 1; a parameter: its value). Input
+//! steps are warm-started from the current solution; a parameter step builds the system anew
+//! and solves from the deck's guesses, as the instance does. Truncation is O(h^4) and the
+//! rounding noise ~1e-10 of the derivative's size; the tests compare with the master's own
+//! central differences to 1e-5. A derivative whose re-solve fails (e.g. a depth that puts an
+//! anchor below the seabed: the derivative is one-sided there) is an error that says so.
+
+use super::instance::{euler_rate_axis, Failure, Instance, Phase, Status};
+use super::variables::{Binding, Causality, LineQuantity, VarType};
+use crate::catenary::LineProperties;
+use crate::element::ElementOptions;
+
+/// The step of the central differences, relative to a known's scale.
+const STEP: f64 = 1e-5;
+/// Outer and element tolerance of the re-solves of the central differences (the element
+/// stiffness comes from the last Newton iterate, so the default element tolerance 1e-9 would
+/// leave ~1e-9 of noise in K, 5e-6 of it after differencing).
+const TIGHT_TOLERANCE: f64 = 1e-13;
+
+/// The vessel motion of an input direction.
+struct Motion {
+    /// d(x) of each vessel coordinate 3k + a (k in vessel-node order) [m].
+    dx: Vec<f64>,
+    /// Translation and small rotation of the body (pose inputs) [m, rad].
+    dt: [f64; 3],
+    dphi: [f64; 3],
+}
+
+impl Instance {
+    /// fmi2GetDirectionalDerivative (see the module docs).
+    pub fn directional_derivative(
+        &mut self,
+        unknowns: &[u32],
+        knowns: &[u32],
+        dv_known: &[f64],
+        dv_unknown: &mut [f64],
+    ) -> Result<Status, Failure> {
+        const F: &str = "fmi2GetDirectionalDerivative";
+        let allowed = [
+            Phase::InitializationMode,
+            Phase::StepComplete,
+            Phase::Terminated,
+        ];
+        if !allowed.contains(&self.phase) {
+            return Err(Failure::error(format!(
+                "{F} is not allowed before fmi2EnterInitializationMode"
+            )));
+        }
+        for &vr in unknowns {
+            let v = self.variable_for(F, vr)?;
+            if !v.is_continuous_output() {
+                return Err(Failure::error(format!(
+                    "{F}: unknown {} is not a continuous Real output (solver.* are discrete)",
+                    v.name
+                )));
+            }
+        }
+        let mut inputs = Vec::new();
+        let mut parameters = Vec::new();
+        for (&vr, &dv) in knowns.iter().zip(dv_known) {
+            let v = self.variable_for(F, vr)?;
+            let index = vr as usize - 1;
+            match (v.causality, v.kind) {
+                (Causality::Input, _) => inputs.push((index, dv)),
+                (Causality::Parameter, VarType::Real)
+                    if self.phase == Phase::InitializationMode =>
+                {
+                    parameters.push((index, dv))
+                }
+                (Causality::Parameter, VarType::Real) => {
+                    return Err(Failure::error(format!(
+                        "{F}: known {} is a parameter: derivatives with respect to parameters \
+                         are available in initialization mode only",
+                        v.name
+                    )))
+                }
+                _ => {
+                    return Err(Failure::error(format!(
+                        "{F}: known {} is not a Real input or parameter",
+                        v.name
+                    )))
+                }
+            }
+        }
+        if dv_known.iter().any(|x| !x.is_finite()) {
+            return Err(Failure::error(format!("{F}: dvKnown is not finite")));
+        }
+        let status = if self.phase == Phase::Terminated {
+            Status::Ok
+        } else {
+            self.solve_for_read(F)?
+        };
+        if self.solution.is_none() {
+            return Err(Failure::error(format!("{F}: there is no solution yet")));
+        }
+        let unknowns: Vec<usize> = unknowns.iter().map(|&vr| vr as usize - 1).collect();
+        let is_stiffness =
+            |i: &usize| matches!(self.variables[*i].binding, Binding::Stiffness { .. });
+        let (stiffness, others): (Vec<usize>, Vec<usize>) =
+            unknowns.iter().partition(|i| is_stiffness(i));
+        let mut rates = vec![0.0; self.variables.len()];
+        if !inputs.is_empty() && !others.is_empty() {
+            self.ensure_linearized(F)?;
+            let motion = self.motion(&inputs);
+            for &u in &others {
+                rates[u] += self.analytic_rate(u, &motion);
+            }
+        }
+        if !parameters.is_empty() && !others.is_empty() {
+            let d = self.central_difference(F, &parameters, &others)?;
+            for (&u, x) in others.iter().zip(d) {
+                rates[u] += x;
+            }
+        }
+        let any_known = !(inputs.is_empty() && parameters.is_empty());
+        if !stiffness.is_empty() && any_known {
+            let all: Vec<(usize, f64)> = inputs.iter().chain(&parameters).copied().collect();
+            let d = self.central_difference(F, &all, &stiffness)?;
+            for (&u, x) in stiffness.iter().zip(d) {
+                rates[u] += x;
+            }
+        }
+        for (slot, &u) in dv_unknown.iter_mut().zip(&unknowns) {
+            *slot = rates[u];
+        }
+        Ok(status)
+    }
+
+    fn variable_for(
+        &self,
+        function: &str,
+        vr: u32,
+    ) -> Result<&super::variables::Variable, Failure> {
+        vr.checked_sub(1)
+            .and_then(|i| self.variables.get(i as usize))
+            .ok_or_else(|| {
+                Failure::error(format!(
+                    "{function}: value reference {vr} is not a variable of this FMU (1..={})",
+                    self.variables.len()
+                ))
+            })
+    }
+
+    /// The vessel motion of the input direction `inputs` (variable index, dv).
+    fn motion(&self, inputs: &[(usize, f64)]) -> Motion {
+        let l = self.linearization.as_ref().expect("linearized");
+        let vessels = &l.nodes.nodes;
+        let solution = self.solution.as_ref().expect("solved");
+        let (_, pose) = self.solved_pose;
+        let now = self.reference_now();
+        let mut m = Motion {
+            dx: vec![0.0; 3 * vessels.len()],
+            dt: [0.0; 3],
+            dphi: [0.0; 3],
+        };
+        for &(index, dv) in inputs {
+            match self.variables[index].binding {
+                Binding::VesselPosition { node, axis } => {
+                    let k = vessels.iter().position(|&v| v == node).expect("vessel");
+                    m.dx[3 * k + axis] += dv;
+                }
+                Binding::Pose { dof } if dof < 3 => {
+                    m.dt[dof] += dv;
+                    for k in 0..vessels.len() {
+                        m.dx[3 * k + dof] += dv;
+                    }
+                }
+                Binding::Pose { dof } => {
+                    // dx_k = (E dq) x r_k: the Euler rate's global rotation axis.
+                    let w = euler_rate_axis(&pose, dof - 3);
+                    for (c, wc) in w.iter().enumerate() {
+                        m.dphi[c] += dv * wc;
+                    }
+                    for (k, &v) in vessels.iter().enumerate() {
+                        let r = [0, 1, 2].map(|i| solution.positions[v][i] - now[i]);
+                        let cross = [
+                            w[1] * r[2] - w[2] * r[1],
+                            w[2] * r[0] - w[0] * r[2],
+                            w[0] * r[1] - w[1] * r[0],
+                        ];
+                        for (a, c) in cross.iter().enumerate() {
+                            m.dx[3 * k + a] += dv * c;
+                        }
+                    }
+                }
+                _ => {}
+            }
+        }
+        m
+    }
+
+    /// d(output `unknown`) for the vessel motion `m`, analytic.
+    fn analytic_rate(&self, unknown: usize, m: &Motion) -> f64 {
+        let l = self.linearization.as_ref().expect("linearized");
+        let k_nodes = &l.nodes;
+        let solution = self.solution.as_ref().expect("solved");
+        let system = self.equilibrium.system();
+        let slot = |node: usize| k_nodes.nodes.iter().position(|&v| v == node);
+        // d(position of node) and d(length of element), summed over the vessel coordinates.
+        let node_rate = |node: usize| -> [f64; 3] {
+            let mut d = [0.0; 3];
+            for (j, dxj) in m.dx.iter().enumerate() {
+                if *dxj != 0.0 {
+                    let r = k_nodes.node_rates[j][node];
+                    for a in 0..3 {
+                        d[a] += r[a] * dxj;
+                    }
+                }
+            }
+            d
+        };
+        let length_rate = |element: usize| -> f64 {
+            m.dx.iter()
+                .enumerate()
+                .map(|(j, dxj)| k_nodes.length_rates[j][element] * dxj)
+                .sum()
+        };
+        match self.variables[unknown].binding {
+            Binding::VesselLoad { node, axis } => {
+                let k = slot(node).expect("a vessel node");
+                -k_nodes.matrix[3 * k + axis]
+                    .iter()
+                    .zip(&m.dx)
+                    .map(|(a, b)| a * b)
+                    .sum::<f64>()
+            }
+            Binding::BodyLoad { dof } => {
+                let body = l.body.as_ref().expect("pose inputs have K_body");
+                let q = [m.dt, m.dphi].concat();
+                -body[dof].iter().zip(&q).map(|(a, b)| a * b).sum::<f64>()
+            }
+            Binding::NodePosition { node, axis } => node_rate(node)[axis],
+            Binding::SolvedLength { element } => length_rate(element),
+            Binding::Line { element, quantity } => {
+                let e = &system.elements[element];
+                let state = &solution.elements[element];
+                let (f, a) = (node_rate(e.fairlead), node_rate(e.anchor));
+                let d = [f[0] - a[0], f[1] - a[1], f[2] - a[2]];
+                let dl = state.direction[0] * d[0] + state.direction[1] * d[1];
+                let props = LineProperties {
+                    L: state.L,
+                    ..e.properties
+                };
+                let r = state
+                    .solution
+                    .result_rates(&props, dl, d[2], length_rate(element));
+                match quantity {
+                    LineQuantity::FairleadTension => r.T_fair,
+                    LineQuantity::AnchorTension => r.T_anch,
+                    LineQuantity::H => r.H,
+                    LineQuantity::V => r.V,
+                    LineQuantity::LayLength => r.LB,
+                }
+            }
+            _ => 0.0,
+        }
+    }
+
+    /// The scale a known moves against in the central differences.
+    fn known_scale(&self, index: usize) -> f64 {
+        let v = &self.variables[index];
+        match v.binding {
+            Binding::Pose { dof } if dof >= 3 => 1.0,
+            Binding::Depth | Binding::Rho | Binding::Gravity | Binding::Length { .. } => {
+                self.values[index].abs()
+            }
+            _ => {
+                let system = self.equilibrium.system();
+                system
+                    .elements
+                    .iter()
+                    .map(|e| e.properties.L)
+                    .fold(system.environment.depth, f64::max)
+            }
+        }
+    }
+
+    /// Central differences of `unknowns` along `direction` (variable index, dv).
+    fn central_difference(
+        &self,
+        function: &str,
+        direction: &[(usize, f64)],
+        unknowns: &[usize],
+    ) -> Result<Vec<f64>, Failure> {
+        let h = direction
+            .iter()
+            .filter(|(_, dv)| *dv != 0.0)
+            .map(|&(i, dv)| STEP * self.known_scale(i) / dv.abs())
+            .fold(f64::INFINITY, f64::min);
+        if !h.is_finite() {
+            return Ok(vec![0.0; unknowns.len()]); // a zero direction
+        }
+        // Richardson: (4 D(h) - D(2h))/3 cancels the h^2 term of the truncation error.
+        let at = |dh: f64| self.perturbed(function, direction, dh, unknowns);
+        let (p1, m1, p2, m2) = (at(h)?, at(-h)?, at(2.0 * h)?, at(-2.0 * h)?);
+        Ok((0..unknowns.len())
+            .map(|u| {
+                let d1 = (p1[u] - m1[u]) / (2.0 * h);
+                let d2 = (p2[u] - m2[u]) / (4.0 * h);
+                (4.0 * d1 - d2) / 3.0
+            })
+            .collect())
+    }
+
+    /// The unknowns re-solved with the knowns moved by h dv, on a scratch copy warm-started
+    /// from this instance's current state.
+    fn perturbed(
+        &self,
+        function: &str,
+        direction: &[(usize, f64)],
+        h: f64,
+        unknowns: &[usize],
+    ) -> Result<Vec<f64>, Failure> {
+        let mut scratch = self.scratch();
+        let mut parameters = false;
+        for &(index, dv) in direction {
+            scratch.values[index] += h * dv;
+            parameters |= scratch.variables[index].causality == Causality::Parameter;
+        }
+        scratch.solved = false;
+        scratch.failed = None;
+        if parameters {
+            // A new system (as the instance itself makes after a parameter change): solved
+            // from the deck's guesses; a warm state would carry the old anchor positions.
+            scratch.rebuild_system()?;
+        }
+        let vrs: Vec<u32> = unknowns.iter().map(|&i| i as u32 + 1).collect();
+        let mut out = vec![0.0; unknowns.len()];
+        let status = scratch.get_real(&vrs, &mut out)?;
+        if status != Status::Ok || scratch.failed.is_some() {
+            return Err(Failure::error(format!(
+                "{function}: the central difference's re-solve at h = {h:e} failed: {}",
+                scratch.failed.unwrap_or_default()
+            )));
+        }
+        Ok(out)
+    }
+
+    /// A copy of this instance for internal re-solves: no logging, a tight outer tolerance.
+    fn scratch(&self) -> Instance {
+        let mut equilibrium = self.equilibrium.clone();
+        let mut settings = equilibrium.system().settings;
+        settings.tolerance = TIGHT_TOLERANCE;
+        equilibrium.set_solver_settings(settings);
+        equilibrium.set_element_options(ElementOptions {
+            tolerance: TIGHT_TOLERANCE,
+            ..ElementOptions::default()
+        });
+        Instance {
+            name: self.name.clone(),
+            guid: self.guid.clone(),
+            index: self.index.clone(),
+            logger: Box::new(|_, _, _| {}),
+            logging_on: false,
+            phase: Phase::InitializationMode,
+            deck: self.deck.clone(),
+            options: self.options.clone(),
+            variables: self.variables.clone(),
+            values: self.values.clone(),
+            equilibrium,
+            predictor: self.predictor,
+            solution: self.solution.clone(),
+            solved: self.solved,
+            rebuild: false,
+            linearization: None,
+            loads: None,
+            solved_pose: self.solved_pose,
+            failed: None,
+            time: self.time,
+            terminated: false,
+            tolerance: Some(TIGHT_TOLERANCE),
+        }
+    }
+}
