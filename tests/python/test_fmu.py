@@ -30,11 +30,14 @@ from fmpy.fmi2 import (
     fmi2CallbackFreeMemoryTYPE,
     fmi2CallbackFunctions,
     fmi2CallbackLoggerTYPE,
+    fmi2Boolean,
     fmi2Discard,
     fmi2Error,
+    fmi2Integer,
     fmi2LastSuccessfulTime,
     fmi2OK,
     fmi2Real,
+    fmi2Terminated,
     fmi2ValueReference,
 )
 from fmpy.logging import addLoggerProxy
@@ -59,7 +62,12 @@ class Model:
         self.vr = {v.name: v.valueReference for v in self.md.modelVariables}
         self.start = {v.name: float(v.start) for v in self.md.modelVariables if v.start is not None}
         self.inputs = [v.name for v in self.md.modelVariables if v.causality == "input"]
-        self.outputs = [v.name for v in self.md.modelVariables if v.causality == "output"]
+        # fmi2GetReal reads Real variables only: the Real outputs here, the discrete solver.ok
+        # (Boolean) and solver.iterations (Integer) apart
+        self.outputs = [v.name for v in self.md.modelVariables
+                        if v.causality == "output" and v.type == "Real"]
+        self.other_outputs = {v.name: v.type for v in self.md.modelVariables
+                              if v.causality == "output" and v.type != "Real"}
         self.mode = "pose" if "platform.x" in self.vr else "nodes"
         loads = [n for n in self.outputs if n.startswith("vessel[")]
         self.vessel_ids = list(dict.fromkeys(int(n[7:n.index("]")]) for n in loads))
@@ -706,11 +714,14 @@ def test_set_real_nan_is_refused(oc3):
 def test_unsolvable_pose_is_discarded(oc3, models, solve):
     """OC3 cannot be solved with the fairleads below the anchors' seabed level (heave -300 m
     in 320 m of water: the anchors lie on the seabed). A surge of 2000 m, by contrast, solves
-    (the lines hang taut, stretched): msqs has no breaking limit."""
+    (the lines hang taut, stretched): msqs has no breaking limit. With solver.on_failure at
+    its start value, 1 (stop): fmi2Discard, fmi2Terminated, and the last good solution read
+    with fmi2OK (tests/python/test_failure.py has the rest of the failure behaviour)."""
     s = oc3
     model = s.model
     good = (8.0, 0.0, 0.0, 0.0, 0.0, 0.0)
     s.initialize()
+    assert s.fmu.getInteger(s.vrs(["solver.on_failure"])) == [1]
     s.set_inputs(model.input_values(good))
     assert s.step() == fmi2OK
     last_good = s.outputs()
@@ -718,24 +729,30 @@ def test_unsolvable_pose_is_discarded(oc3, models, solve):
 
     s.set_inputs(model.input_values((0.0, 0.0, -300.0, 0.0, 0.0, 0.0)))
     assert s.step() == fmi2Discard
+    assert len(s.log.records) == 1, s.log.records
     status, category, message = last_error(s)
     assert status == fmi2Discard and category == "logStatusDiscard"
-    assert message.startswith("fmi2DoStep: ")
-    assert "could not be solved" in message and "last good solution is kept" in message
+    assert message.startswith("fmi2DoStep: the mooring could not be solved: ")
+    assert "last good solution is kept" in message
+    assert "solver.on_failure = 1 (stop): fmi2Terminated is set, the last successful time is 1 s" in message
     assert s.fmu.getRealStatus(fmi2LastSuccessfulTime) == 1.0
+    assert s.fmu.getBooleanStatus(fmi2Terminated) is True
 
-    # getReal still gives the last good values (its status repeats the Discard: the outputs
-    # follow the inputs, which still cannot be solved)
+    # getReal gives the last good values, fmi2OK (the failure was reported by the step)
     status, values = get_real_raw(s, model.outputs)
-    assert status in (fmi2OK, fmi2Discard)
+    assert status == fmi2OK
     kept = [i for i, n in enumerate(model.outputs) if not n.startswith(("platform.M", "K["))]
     assert np.array_equal(values[kept], last_good[kept])  # (the rest: the next test)
+    assert s.fmu.getBoolean(s.vrs(["solver.ok"])) == [0]
     assert list(s.get(["platform.z"])) == [-300.0]  # the input itself was taken
+    assert len(s.log.records) == 1, s.log.records  # the reads logged nothing
 
-    # a good pose again: OK, and the outputs of a solve there
+    # a good pose again: OK, fmi2Terminated cleared, and the outputs of a solve there
     back = (12.0, -3.0, 0.5, 0.0, 0.0, 5.0)
     s.set_inputs(model.input_values(back))
     assert s.step() == fmi2OK
+    assert s.fmu.getBooleanStatus(fmi2Terminated) is False
+    assert s.fmu.getBoolean(s.vrs(["solver.ok"])) == [1]
     actual = dict(zip(model.outputs, s.outputs()))
     cli = solve("oc3", back)
     expected = expected_outputs(model, cli, with_stiffness=False)
@@ -771,9 +788,24 @@ def test_unknown_value_reference(oc3):
         value = (fmi2Real * 1)()
         assert call(s.fmu.fmi2GetReal, s.fmu.component, vr, 1, value) == fmi2Error
         message = last_error(s)[2]
-        assert f"fmi2GetReal: value reference {bad} is not a Real variable" in message, message
+        assert message == f"fmi2GetReal: value reference {bad} is not a variable of this FMU (1..={n})"
         assert call(s.fmu.fmi2SetReal, s.fmu.component, vr, 1, (fmi2Real * 1)(1.0)) == fmi2Error
-        assert f"fmi2SetReal: value reference {bad} is not a Real variable" in last_error(s)[2]
+        assert last_error(s)[2] == f"fmi2SetReal: value reference {bad} is not a variable of this FMU (1..={n})"
+    # value references are unique across types: a Boolean or Integer one is not a Real
+    # variable (and the other way round), whatever reads all outputs must read by type
+    for name, kind in (("solver.ok", "Boolean"), ("solver.iterations", "Integer"),
+                       ("solver.on_failure", "Integer")):
+        vr = s.model.vr[name]
+        assert call(s.fmu.fmi2GetReal, s.fmu.component, (fmi2ValueReference * 1)(vr), 1,
+                    (fmi2Real * 1)()) == fmi2Error
+        assert last_error(s)[2] == f"fmi2GetReal: value reference {vr} is {name} ({kind}), not a Real variable"
+    vr = s.model.vr["solver.residual"]  # Real, discrete
+    assert call(s.fmu.fmi2GetInteger, s.fmu.component, (fmi2ValueReference * 1)(vr), 1,
+                (fmi2Integer * 1)()) == fmi2Error
+    assert last_error(s)[2] == f"fmi2GetInteger: value reference {vr} is solver.residual (Real), not a Integer variable"
+    assert call(s.fmu.fmi2GetBoolean, s.fmu.component, (fmi2ValueReference * 1)(vr), 1,
+                (fmi2Boolean * 1)()) == fmi2Error
+    assert last_error(s)[2] == f"fmi2GetBoolean: value reference {vr} is solver.residual (Real), not a Boolean variable"
     # an output cannot be set
     vr = (fmi2ValueReference * 1)(s.model.vr["line[1].T_fair"])
     assert call(s.fmu.fmi2SetReal, s.fmu.component, vr, 1, (fmi2Real * 1)(1.0)) == fmi2Error
@@ -794,8 +826,10 @@ def test_discard_keeps_platform_moments_and_body_stiffness(oc3):
     last_good = s.get(names)
     s.set_inputs(model.input_values((0.0, 0.0, -300.0, 0.0, 0.0, 0.0)))
     assert s.step() == fmi2Discard
-    _, values = get_real_raw(s, names)
-    _, K = get_real_raw(s, stiffness)  # first read of K: linearised after the discard
+    status, values = get_real_raw(s, names)
+    assert status == fmi2OK
+    status, K = get_real_raw(s, stiffness)  # first read of K: linearised after the discard
+    assert status == fmi2OK
     differ = {n: (a, b) for n, a, b in zip(names, values, last_good) if a != b}
     assert not differ, differ
     # K_body of the kept solution, from a fresh instance solved at the good pose
@@ -808,3 +842,333 @@ def test_discard_keeps_platform_moments_and_body_stiffness(oc3):
         assert np.allclose(K, fresh, rtol=RTOL, atol=RTOL * np.abs(fresh).max())
     finally:
         f.free()
+
+
+# ---- status kinds, directional derivatives of every output, refused FMU states ---------------
+
+
+def test_status_kinds(oc3):
+    """fmi2LastSuccessfulTime and fmi2Terminated are provided (fmi2OK); every other status
+    kind, and fmi2GetStatus / fmi2GetIntegerStatus / fmi2GetStringStatus altogether, is
+    fmi2Discard (FMI 2.0 section 4.2.3: the status is not available), logged."""
+    from fmpy.fmi2 import fmi2DoStepStatus, fmi2PendingStatus, fmi2Status, fmi2String
+
+    s = oc3
+    s.initialize()
+    assert s.step(0.25) == fmi2OK
+    assert s.fmu.getRealStatus(fmi2LastSuccessfulTime) == 0.25
+    assert s.fmu.getBooleanStatus(fmi2Terminated) is False
+    s.log.clear()
+    kinds = (fmi2DoStepStatus, fmi2PendingStatus, fmi2LastSuccessfulTime, fmi2Terminated)
+    calls = [("fmi2GetStatus", fmi2Status, k) for k in kinds]
+    calls += [("fmi2GetRealStatus", fmi2Real, k) for k in kinds if k != fmi2LastSuccessfulTime]
+    calls += [("fmi2GetIntegerStatus", fmi2Integer, k) for k in kinds]
+    calls += [("fmi2GetBooleanStatus", fmi2Boolean, k) for k in kinds if k != fmi2Terminated]
+    calls += [("fmi2GetStringStatus", fmi2String, k) for k in kinds]
+    for function, ctype, kind in calls:
+        value = ctype()
+        assert call(getattr(s.fmu, function), s.fmu.component, kind, byref(value)) == fmi2Discard, (function, kind)
+        status, category, message = last_error(s)
+        assert (status, category) == (fmi2Discard, "logStatusDiscard"), (function, kind)
+        assert message.startswith(f"{function}: ") and message.endswith("is not available"), message
+    assert len(s.log.records) == len(calls)
+    assert s.step(0.25) == fmi2OK  # the instance is unharmed
+
+
+def kind_of(name):
+    """The kind of quantity of an output, for the floors of the comparisons below."""
+    if name.startswith("platform.M"):
+        return "moment"
+    if name.endswith((".L_B", ".L_solved")) or name.startswith("node["):
+        return "length"
+    if name.startswith("K["):
+        return "stiffness"
+    return "force"
+
+
+def close_by_kind(actual, expected, rtol, what, floor_rtol, kind=kind_of):
+    """Entry-wise |a - b| <= rtol |b| + floor_rtol * (largest |b| of the same column among the
+    rows of the same kind(name)): `close` with every kind of output."""
+    actual, expected = np.asarray(actual), np.asarray(expected)
+    kinds = np.array([kind(n) for n in what[0]])
+    bad = []
+    for j in range(expected.shape[1]):
+        for i in range(expected.shape[0]):
+            a, b = actual[i, j], expected[i, j]
+            scale = np.max(np.abs(expected[kinds == kinds[i], j]))
+            if not abs(a - b) <= rtol * abs(b) + floor_rtol * scale:
+                bad.append(f"  [{i},{j}] {what[0][i]} / {what[1][j]}: {a!r} vs {b!r}")
+    assert not bad, f"{len(bad)} entries differ:\n" + "\n".join(bad[:12])
+
+
+def continuous_outputs(model):
+    """The outputs fmi2GetDirectionalDerivative takes as unknowns (solver.residual is discrete)."""
+    return [n for n in model.outputs if n != "solver.residual"]
+
+
+def finite_differences(s, names, x0, h_m, h_rad):
+    """d(names)/d(inputs) at the inputs x0 by the fourth-order central differences of
+    test_directional_derivative_matches_finite_differences, with steps h_m and h_rad."""
+    model = s.model
+    fd = np.zeros((len(names), len(model.inputs)))
+
+    def f(j, d):
+        x = x0.copy()
+        x[j] = x0[j] + d
+        s.set_inputs(x)
+        return s.get(names)
+
+    for j, name in enumerate(model.inputs):
+        h = h_rad if name.split(".")[-1] in ("roll", "pitch", "yaw") else h_m
+        fd[:, j] = (8 * (f(j, h) - f(j, -h)) - (f(j, 2 * h) - f(j, -2 * h))) / (12 * h)
+    s.set_inputs(x0)
+    return fd
+
+
+@pytest.mark.parametrize("case", CASES, ids=lambda c: f"{c[0]}-{c[1]}")
+def test_directional_derivative_of_every_output(models, unzipped, case):
+    """Every continuous output but K (line[k].*, node[k].*, lengths, vessel and platform
+    loads) w.r.t. every input, against the FMU's own outputs' fourth-order central differences
+    at the rotated pose of test_directional_derivative_matches_finite_differences, with its
+    steps and its tolerance (1e-5, the floor by column among the outputs of the same kind)."""
+    model = models[case]
+    x0 = model.input_values((5.0, 2.0, -1.0, 2.0, -3.0, 10.0))
+    names = [n for n in continuous_outputs(model) if not n.startswith("K[")]
+    s = Slave(model, unzipped[case])
+    try:
+        s.initialize(x0)
+        J = jacobian(s, names, model.inputs)
+        fd = finite_differences(s, names, x0, 1e-2, 1e-4)
+        assert not s.log.messages(), s.log.messages()
+    finally:
+        s.free()
+    close_by_kind(J, fd, 1e-5, (names, model.inputs), 1e-5)
+
+
+def length_scale(model):
+    """The larger of the depth and the longest line [m], from the parameters' start values."""
+    return max(v for n, v in model.start.items()
+               if n == "env.depth" or (n.startswith("line[") and n.endswith("].L")))
+
+
+@pytest.mark.parametrize("case", CASES, ids=lambda c: f"{c[0]}-{c[1]}")
+def test_directional_derivative_of_stiffness(models, unzipped, case):
+    """dK/d(inputs) (the FMU's internal central differences: steps 1e-4 of the length scale,
+    the larger of the depth and the longest line, and 1e-4 rad) against the master's, at the
+    same pose and tolerance (1e-5; floor: the largest entry of the column among the K rows),
+    with other steps: 3e-5 of the length scale (0.014 m for Fig. 4, 0.027 m for OC3) and
+    3e-4 rad. K is a derivative already: at the 1e-2 m and 1e-4 rad steps of the loads the
+    solves' convergence noise reaches 3e-5 of the differences of K (OC3 pose, yaw), at 3e-4
+    of the length scale the truncation error 6e-3 (Fig. 8); at these steps both stay below
+    4e-6 on all eight FMUs."""
+    model = models[case]
+    x0 = model.input_values((5.0, 2.0, -1.0, 2.0, -3.0, 10.0))
+    names = [n for n in model.outputs if n.startswith("K[")]
+    s = Slave(model, unzipped[case])
+    try:
+        s.initialize(x0)
+        J = jacobian(s, names, model.inputs)
+        fd = finite_differences(s, names, x0, 3e-5 * length_scale(model), 3e-4)
+        assert not s.log.messages(), s.log.messages()
+    finally:
+        s.free()
+    close_by_kind(J, fd, 1e-5, (names, model.inputs), 1e-5)
+
+
+def dd_status(s, unknowns, knowns, seeds=None):
+    """fmi2GetDirectionalDerivative's status (and nothing else) for unknowns / knowns by name."""
+    nu, nk = len(unknowns), len(knowns)
+    seeds = [1.0] * nk if seeds is None else seeds
+    return call(s.fmu.fmi2GetDirectionalDerivative, s.fmu.component,
+                (fmi2ValueReference * nu)(*s.vrs(unknowns)), nu,
+                (fmi2ValueReference * nk)(*s.vrs(knowns)), nk,
+                (fmi2Real * nk)(*seeds), (fmi2Real * nu)())
+
+
+# fig8's anchors are at z = -350 m given explicitly (the paper's format) and the depth is that
+# of the deepest one: a shallower seabed is no valid system, so there is no derivative with
+# respect to env.depth (OC3's MAP++ deck puts its anchors at `depth`: they move with it).
+NO_DEPTH_DERIVATIVE = {"fig8"}
+
+
+@pytest.mark.parametrize("case", [("oc3", "pose"), ("fig8", "nodes")], ids=lambda c: f"{c[0]}-{c[1]}")
+def test_directional_derivative_with_respect_to_parameters(models, unzipped, case):
+    """In initialization mode the Real parameters are knowns too: every continuous output
+    w.r.t. each parameter, against the master's fourth-order central differences of the
+    outputs with the parameter set in initialization mode (each a new system, solved cold),
+    step 1e-5 of the parameter's value (of the length scale, the larger of the depth and the
+    longest line, for the reference point, which starts at 0), tolerance 1e-5 (floor by
+    column and kind). (The FMU's own differences step 1e-4; at steps of 1e-3 line 3 of OC3
+    at this pose changes its seabed contact within the stencil.) A combined seed (two knowns
+    at once) is the sum of the columns, to the same tolerance (it is a difference of its own).
+    After initialization a parameter is refused as a known."""
+    model = models[case]
+    parameters = [v.name for v in model.md.modelVariables
+                  if v.causality == "parameter" and v.type == "Real"]
+    scale = length_scale(model)
+    if case[0] in NO_DEPTH_DERIVATIVE:
+        parameters.remove("env.depth")
+    names = continuous_outputs(model)
+    x0 = model.input_values((5.0, 2.0, -1.0, 2.0, -3.0, 10.0))
+    s = Slave(model, unzipped[case])
+    try:
+        s.fmu.setupExperiment(startTime=0.0)
+        s.fmu.enterInitializationMode()
+        s.set_inputs(x0)
+        J = jacobian(s, names, parameters)
+        both = s.fmu.getDirectionalDerivative(s.vrs(names), s.vrs(parameters[:2]), [1.0, 1.0])
+        fd = np.zeros_like(J)
+        for j, p in enumerate(parameters):
+            p0 = model.start[p]
+            h = 1e-5 * (abs(p0) if p0 != 0.0 else scale)
+            values = {}
+            for k in (-2, -1, 1, 2):
+                s.fmu.setReal(s.vrs([p]), [p0 + k * h])
+                values[k] = s.get(names)
+            s.fmu.setReal(s.vrs([p]), [p0])
+            fd[:, j] = (8 * (values[1] - values[-1]) - (values[2] - values[-2])) / (12 * h)
+        assert not s.log.messages(), s.log.messages()
+        if case[0] in NO_DEPTH_DERIVATIVE:
+            assert dd_status(s, names, ["env.depth"]) == fmi2Error
+            assert "the parameters give no valid system: node 1 is at z = -350 m, below the seabed" in last_error(s)[2]
+        s.fmu.exitInitializationMode()
+        assert dd_status(s, names, parameters[:1]) == fmi2Error
+        assert last_error(s)[2] == (
+            f"fmi2GetDirectionalDerivative: known {parameters[0]} is a parameter: derivatives "
+            "with respect to parameters are available in initialization mode only")
+    finally:
+        s.free()
+    close_by_kind(J, fd, 1e-5, (names, parameters), 1e-5)
+    close_by_kind(np.array([both]).T, (J[:, 0] + J[:, 1])[:, None], 1e-5, (names, ["both"]), 1e-5)
+
+
+@pytest.mark.xfail(strict=True, reason="FMU bug: Instance::rebuild_system's error (parameters that "
+                   "give no valid system) is logged without the calling function's name, although "
+                   "export.rs promises that every failure names it")
+def test_invalid_parameters_failure_names_the_function(models, unzipped):
+    """Parameters that give no valid system (fig8 with a seabed above its anchors at -350 m)
+    are accepted by fmi2SetReal in initialization mode and refused, fmi2Error, by whatever
+    builds the system next: each message should name that function."""
+    model = models[("fig8", "nodes")]
+    s = Slave(model, unzipped[("fig8", "nodes")])
+    try:
+        s.fmu.setupExperiment(startTime=0.0)
+        s.fmu.enterInitializationMode()
+        assert dd_status(s, ["line[1].H"], ["env.depth"]) == fmi2Error  # the -h re-solve
+        messages = [last_error(s)[2]]
+        s.fmu.setReal(s.vrs(["env.depth"]), [300.0])
+        assert get_real_raw(s, ["line[1].H"])[0] == fmi2Error
+        messages.append(last_error(s)[2])
+        assert call(s.fmu.fmi2ExitInitializationMode, s.fmu.component) == fmi2Error
+        messages.append(last_error(s)[2])
+        for function, message in zip(("fmi2GetDirectionalDerivative", "fmi2GetReal",
+                                      "fmi2ExitInitializationMode"), messages):
+            assert "the parameters give no valid system: node 1 is at z = -350 m" in message
+            assert message.startswith(f"{function}: "), message
+    finally:
+        s.free()
+
+
+def test_directional_derivative_refuses_discrete_variables(oc3):
+    """solver.* are discrete: refused as unknowns (solver.residual is Real, but discrete), and
+    solver.on_failure (an Integer parameter) as a known; fmi2Error, logged, nothing else."""
+    s = oc3
+    s.initialize()
+
+    def dd(unknowns, knowns):
+        return dd_status(s, unknowns, knowns)
+
+    for unknown in ("solver.residual", "solver.ok", "solver.iterations"):
+        assert dd(["line[1].H", unknown], ["platform.x"]) == fmi2Error, unknown
+        assert last_error(s)[2] == (
+            f"fmi2GetDirectionalDerivative: unknown {unknown} is not a continuous Real output "
+            "(solver.* are discrete)")
+    assert dd(["line[1].H"], ["solver.on_failure"]) == fmi2Error
+    assert last_error(s)[2] == (
+        "fmi2GetDirectionalDerivative: known solver.on_failure is not a Real input or parameter")
+    assert dd(["line[1].H"], ["line[2].T_fair"]) == fmi2Error  # an output is no known either
+    assert "known line[2].T_fair is not a Real input or parameter" in last_error(s)[2]
+    assert dd(["line[1].H"], ["platform.x"]) == fmi2OK
+    assert s.step() == fmi2OK
+
+
+def test_freed_foreign_and_corrupted_states_are_refused(models, unzipped):
+    """fmi2SetFMUstate / fmi2FreeFMUstate / fmi2SerializedFMUstateSize with a freed or foreign
+    FMUstate pointer, and fmi2DeSerializeFMUstate of a corrupted (one bit flipped anywhere,
+    truncated) or another FMU's serialized state, are fmi2Error, logged, and change nothing:
+    the instance still restores its good state bit for bit afterwards."""
+    from fmpy.fmi2 import fmi2FMUstate
+
+    model = models[("oc3", "pose")]
+    s = Slave(model, unzipped[("oc3", "pose")])
+    # one Log for both: fmpy's native logger proxy keeps one master logger per process
+    other = Slave(models[("fig8", "pose")], unzipped[("fig8", "pose")], name="other", log=s.log)
+    try:
+        s.initialize(model.input_values((3.0, 0.0, 0.0, 0.0, 0.0, 0.0)))
+        saved = s.outputs()
+        state = s.fmu.getFMUstate()
+        blob = s.fmu.serializeFMUstate(state)
+        s.set_inputs(model.input_values((6.0, 1.0, 0.0, 0.0, 0.0, 0.0)))
+        assert s.step() == fmi2OK
+        moved = s.outputs()
+        assert not np.array_equal(moved, saved)
+
+        # a freed state pointer
+        stale = fmi2FMUstate(state.value)
+        s.fmu.freeFMUstate(state)
+        assert state.value is None  # fmi2FreeFMUstate sets the master's pointer to NULL
+        s.log.clear()
+        assert call(s.fmu.fmi2SetFMUstate, s.fmu.component, stale) == fmi2Error
+        assert last_error(s)[2].startswith(
+            "fmi2SetFMUstate: FMUstate is not a live state of this FMU (freed already")
+        assert call(s.fmu.fmi2FreeFMUstate, s.fmu.component, byref(stale)) == fmi2Error
+        assert last_error(s)[2] == (
+            "fmi2FreeFMUstate: FMUstate is not a live state of this FMU (freed already?): "
+            "nothing was freed")
+        size = ctypes.c_size_t()
+        assert call(s.fmu.fmi2SerializedFMUstateSize, s.fmu.component, stale, byref(size)) == fmi2Error
+        # a pointer that never was a state
+        foreign = ctypes.create_string_buffer(64)
+        assert call(s.fmu.fmi2SetFMUstate, s.fmu.component,
+                    fmi2FMUstate(ctypes.addressof(foreign))) == fmi2Error
+        assert len(s.log.records) == 4 and all(r[0] == fmi2Error for r in s.log.records)
+        assert np.array_equal(s.outputs(), moved)
+
+        def deserialize(data):
+            restored = fmi2FMUstate()
+            buffer = ctypes.create_string_buffer(bytes(data), len(data))
+            status = call(s.fmu.fmi2DeSerializeFMUstate, s.fmu.component, buffer, len(data),
+                          byref(restored))
+            return status, restored
+
+        # one bit flipped, at every 97th byte and in the first and last bytes
+        for at in sorted({0, len(blob) - 1, *range(0, len(blob), 97)}):
+            corrupted = bytearray(blob)
+            corrupted[at] ^= 0x10
+            status, restored = deserialize(corrupted)
+            assert status == fmi2Error and restored.value is None, at
+            message = last_error(s)[2]
+            assert message.startswith("fmi2DeSerializeFMUstate: the state was refused: "), message
+            if at >= 4:  # (the first 4 bytes are the magic "MSQS")
+                assert "the state is corrupted: its CRC-32 is" in message, (at, message)
+        status, _ = deserialize(blob[: len(blob) // 2])
+        assert status == fmi2Error
+        # another FMU's state: the GUID says so (the checksum is good)
+        other.initialize()
+        theirs = other.fmu.getFMUstate()
+        their_blob = other.fmu.serializeFMUstate(theirs)
+        other.fmu.freeFMUstate(theirs)
+        status, _ = deserialize(their_blob)
+        assert status == fmi2Error
+        assert "the state belongs to another FMU: it was saved by GUID " + other.model.md.guid in last_error(s)[2]
+        assert np.array_equal(s.outputs(), moved)
+
+        # the good serialized state still restores, bit for bit
+        status, restored = deserialize(blob)
+        assert status == fmi2OK
+        s.fmu.setFMUstate(restored)
+        assert np.array_equal(s.outputs(), saved)
+        s.fmu.freeFMUstate(restored)
+    finally:
+        other.free()
+        s.free()
