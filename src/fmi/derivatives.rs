@@ -333,7 +333,7 @@ impl Instance {
         if parameters {
             // A new system (as the instance itself makes after a parameter change): solved
             // from the deck's guesses; a warm state would carry the old anchor positions.
-            scratch.rebuild_system()?;
+            scratch.rebuild_system().map_err(|f| f.named(function))?;
         }
         let vrs: Vec<u32> = unknowns.iter().map(|&i| i as u32 + 1).collect();
         let mut out = vec![0.0; unknowns.len()];

@@ -77,6 +77,14 @@ pub struct Failure {
 }
 
 impl Failure {
+    /// The failure with the name of the function it happened in before its message.
+    pub(super) fn named(self, function: &str) -> Failure {
+        Failure {
+            message: format!("{function}: {}", self.message),
+            ..self
+        }
+    }
+
     pub(super) fn error(message: impl Into<String>) -> Failure {
         Failure {
             status: Status::Error,
@@ -638,7 +646,7 @@ impl Instance {
             });
         }
         if self.rebuild {
-            self.rebuild_system()?;
+            self.rebuild_system().map_err(|f| f.named(function))?;
         }
         for (node, p) in self.vessel_positions() {
             self.equilibrium
@@ -951,7 +959,8 @@ impl Instance {
             .any(|(v, (a, b))| v.causality == Causality::Parameter && a != b);
         self.values = snapshot.values.clone();
         if parameters_differ || self.rebuild {
-            self.rebuild_system()?;
+            self.rebuild_system()
+                .map_err(|f| f.named("fmi2SetFMUstate"))?;
         }
         self.equilibrium.restore(snapshot.warm.clone());
         self.phase = snapshot.phase;

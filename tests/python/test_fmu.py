@@ -1042,9 +1042,6 @@ def test_directional_derivative_with_respect_to_parameters(models, unzipped, cas
     close_by_kind(np.array([both]).T, (J[:, 0] + J[:, 1])[:, None], 1e-5, (names, ["both"]), 1e-5)
 
 
-@pytest.mark.xfail(strict=True, reason="FMU bug: Instance::rebuild_system's error (parameters that "
-                   "give no valid system) is logged without the calling function's name, although "
-                   "export.rs promises that every failure names it")
 def test_invalid_parameters_failure_names_the_function(models, unzipped):
     """Parameters that give no valid system (fig8 with a seabed above its anchors at -350 m)
     are accepted by fmi2SetReal in initialization mode and refused, fmi2Error, by whatever
