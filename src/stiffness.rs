@@ -31,9 +31,11 @@ pub struct NodeStiffness {
     pub matrix: Vec<Vec<f64>>,
     /// How the solution moves with vessel coordinate j: `node_rates[j][node]` = d(position of
     /// node)/dx_j [m/m] for every node (1 on the vessel coordinate itself, 0 for Fix nodes and
-    /// prescribed coordinates, -R_u^-1 R_x for the solved Connect coordinates).
+    /// prescribed coordinates, -R_u^-1 R_x for the solved Connect coordinates). Empty unless
+    /// asked for ([`Equilibrium::vessel_stiffness_and_rates`]).
     pub node_rates: Vec<Vec<[f64; 3]>>,
-    /// `length_rates[j][element]` = d(unstretched length)/dx_j [m/m] (0 unless iterated).
+    /// `length_rates[j][element]` = d(unstretched length)/dx_j [m/m] (0 unless iterated);
+    /// empty unless asked for.
     pub length_rates: Vec<Vec<f64>>,
 }
 
@@ -54,6 +56,16 @@ fn mat_mul(a: &[[f64; 3]; 3], b: &[[f64; 3]; 3]) -> [[f64; 3]; 3] {
 impl Equilibrium {
     /// K_nodes at `solution`, which must be the last solution this equilibrium returned.
     pub fn vessel_stiffness(&mut self, solution: &Solution) -> Result<NodeStiffness, SolveError> {
+        self.vessel_stiffness_and_rates(solution, false)
+    }
+
+    /// K_nodes and, if `rates`, how every node position and iterated length moves with each
+    /// vessel coordinate (the same condensation's solves; for directional derivatives).
+    pub fn vessel_stiffness_and_rates(
+        &mut self,
+        solution: &Solution,
+        rates: bool,
+    ) -> Result<NodeStiffness, SolveError> {
         if solution.positions.as_slice() != self.positions() {
             return Err(SolveError::BadInput {
                 message: "the stiffness needs the solution of the last solve".to_string(),
@@ -119,8 +131,9 @@ impl Equilibrium {
                 }
             }
         }
-        let mut node_rates = vec![vec![[0.0; 3]; system.nodes.len()]; n];
-        let mut length_rates = vec![vec![0.0; system.elements.len()]; n];
+        let columns = if rates { n } else { 0 };
+        let mut node_rates = vec![vec![[0.0; 3]; system.nodes.len()]; columns];
+        let mut length_rates = vec![vec![0.0; system.elements.len()]; columns];
         for (j, rates) in node_rates.iter_mut().enumerate() {
             rates[vessels[j / 3]][j % 3] = 1.0;
         }
@@ -140,6 +153,9 @@ impl Equilibrium {
                 for r in 0..n {
                     let correction: f64 = F_u[r].iter().zip(&z).map(|(a, b)| a * b).sum();
                     F_x[r][j] -= correction;
+                }
+                if !rates {
+                    continue;
                 }
                 for (node, columns) in layout.position_column.iter().enumerate() {
                     for (b, column) in columns.iter().enumerate() {

@@ -111,7 +111,7 @@ impl Instance {
             unknowns.iter().partition(|i| is_stiffness(i));
         let mut rates = vec![0.0; self.variables.len()];
         if !inputs.is_empty() && !others.is_empty() {
-            self.ensure_linearized(F)?;
+            self.linearize(F, true)?;
             let motion = self.motion(&inputs);
             for &u in &others {
                 rates[u] += self.analytic_rate(u, &motion);

@@ -692,8 +692,15 @@ impl Instance {
     }
 
     pub(super) fn ensure_linearized(&mut self, function: &str) -> Result<(), Failure> {
-        if self.linearization.is_some() {
-            return Ok(());
+        self.linearize(function, false)
+    }
+
+    /// The linearisation, with the solution's rates (for directional derivatives) if `rates`.
+    pub(super) fn linearize(&mut self, function: &str, rates: bool) -> Result<(), Failure> {
+        if let Some(l) = &self.linearization {
+            if !rates || !l.nodes.node_rates.is_empty() || l.nodes.nodes.is_empty() {
+                return Ok(());
+            }
         }
         let solution = self
             .solution
@@ -701,7 +708,7 @@ impl Instance {
             .ok_or_else(|| Failure::error(format!("{function}: there is no solution yet")))?;
         let nodes = self
             .equilibrium
-            .vessel_stiffness(solution)
+            .vessel_stiffness_and_rates(solution, rates)
             .map_err(|e| Failure::error(format!("{function}: stiffness: {e}")))?;
         let body = (self.options.input_mode == InputMode::Pose).then(|| {
             body_stiffness(
