@@ -280,3 +280,108 @@ fn bench_decks_are_solvable_decks() {
     }
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn a_closed_pipe_ends_the_output_quietly() {
+    use std::process::Stdio;
+    let cases: [&[&str]; 3] = [
+        &["solve", &deck("fig4.map"), "--json", "--profile", "5000"],
+        &["solve", &deck("fig4.map"), "--profile", "5000"],
+        &[
+            "element",
+            "--horizontal-span",
+            "325",
+            "--vertical-span",
+            "350",
+            "--length",
+            "500",
+            "--ea",
+            "9.8175e9",
+            "--weight",
+            "2877.245",
+            "--json",
+            "--profile",
+            "20000",
+        ],
+    ];
+    for args in cases {
+        let mut child = Command::new(env!("CARGO_BIN_EXE_msqs"))
+            .args(args)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("run msqs");
+        // Close the read end before msqs writes (it solves first; the output is far larger
+        // than a pipe's buffer either way).
+        drop(child.stdout.take());
+        let out = child.wait_with_output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(
+            !err.contains("panicked") && !err.contains("Broken pipe"),
+            "{args:?}: {err}"
+        );
+        let code = out.status.code();
+        assert!(
+            matches!(code, Some(0) | Some(141)),
+            "{args:?}: {code:?} {err}"
+        );
+    }
+}
+
+#[test]
+fn negative_numbers_after_options() {
+    let (code, out, err) = msqs(&[
+        "solve",
+        &deck("OC3Hywind_MAP.dat"),
+        "--depth",
+        "320",
+        "--json",
+        "--pose",
+        "-3.5,1,0,0,0,0",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let v: Value = serde_json::from_str(&out).unwrap();
+    // Node 2 (5.2, 0, -70) surged by -3.5 m and swayed by 1 m.
+    assert!((v["nodes"][1]["x"].as_f64().unwrap() - 1.7).abs() < 1e-9);
+    assert!((v["nodes"][1]["y"].as_f64().unwrap() - 1.0).abs() < 1e-9);
+    // A negative depth or tolerance is read as a number and refused for what it is.
+    let (code, _, err) = msqs(&["solve", &deck("fig4.map"), "--depth", "-5"]);
+    assert_eq!(code, 2);
+    assert!(!err.contains("unexpected argument"), "{err}");
+    let (code, _, err) = msqs(&["solve", &deck("fig4.map"), "--tolerance", "-1e-9"]);
+    assert_eq!(code, 2);
+    assert!(err.contains("--tolerance must be in (0, 1)"), "{err}");
+}
+
+#[test]
+fn element_exit_codes_tell_a_failed_solve_from_bad_arguments() {
+    let mut args = PAPER_LINE.to_vec();
+    args.extend(["--max-iterations", "1"]);
+    let (code, _, err) = msqs(&args);
+    assert_eq!(code, 1, "a solve that does not converge exits 1: {err}");
+    assert!(err.contains("did not converge"), "{err}");
+    let mut args = PAPER_LINE.to_vec();
+    args.extend(["--length", "-5"]);
+    let (code, _, err) = msqs(&args);
+    assert_eq!(code, 2, "{err}");
+}
+
+#[test]
+fn element_takes_negative_numbers_with_exponents() {
+    let (code, out, err) = msqs(&[
+        "element",
+        "--horizontal-span",
+        "300",
+        "--vertical-span",
+        "-1.5e2",
+        "--length",
+        "400",
+        "--ea",
+        "1e9",
+        "--weight",
+        "-1.2e2",
+        "--json",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(serde_json::from_str::<Value>(&out).is_ok(), "{out}");
+}

@@ -5,28 +5,28 @@ use std::process::ExitCode;
 
 use clap::Args;
 use msqs::catenary::{profile_point, LineProperties, ProfilePoint};
-use msqs::element::{solve, ElementOptions, ElementSolution};
+use msqs::element::{solve, ElementError, ElementOptions, ElementSolution};
 use serde_json::{json, Value};
 
 #[derive(Args)]
 pub struct ElementArgs {
     /// Horizontal span l from anchor to fairlead [m], >= 0.
-    #[arg(long, allow_negative_numbers = true, required_unless_present = "cases")]
+    #[arg(long, allow_hyphen_values = true, required_unless_present = "cases")]
     horizontal_span: Option<f64>,
     /// Vertical span h: fairlead height above the anchor [m]; negative if below.
-    #[arg(long, allow_negative_numbers = true, required_unless_present = "cases")]
+    #[arg(long, allow_hyphen_values = true, required_unless_present = "cases")]
     vertical_span: Option<f64>,
     /// Unstretched length L [m].
-    #[arg(long, allow_negative_numbers = true, required_unless_present = "cases")]
+    #[arg(long, allow_hyphen_values = true, required_unless_present = "cases")]
     length: Option<f64>,
     /// Axial stiffness EA [N].
-    #[arg(long, allow_negative_numbers = true, required_unless_present = "cases")]
+    #[arg(long, allow_hyphen_values = true, required_unless_present = "cases")]
     ea: Option<f64>,
     /// Submerged weight per unit length W [N/m]; negative for a buoyant line.
-    #[arg(long, allow_negative_numbers = true, required_unless_present = "cases")]
+    #[arg(long, allow_hyphen_values = true, required_unless_present = "cases")]
     weight: Option<f64>,
     /// Seabed friction coefficient CB [-] (used only with --on-seabed).
-    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
     friction: f64,
     /// The anchor lies on the seabed, so the line may rest on it.
     #[arg(long)]
@@ -39,13 +39,13 @@ pub struct ElementArgs {
     #[arg(long)]
     json: bool,
     /// Add N points (s, x, z, T) of the line profile, evenly spaced in s from 0 to L (N >= 2).
-    #[arg(long, value_name = "N")]
+    #[arg(long, value_name = "N", allow_hyphen_values = true)]
     profile: Option<usize>,
     /// Newton tolerance: the last correction relative to the forces [-].
-    #[arg(long, default_value_t = ElementOptions::default().tolerance)]
+    #[arg(long, default_value_t = ElementOptions::default().tolerance, allow_hyphen_values = true)]
     tolerance: f64,
     /// Newton iteration limit.
-    #[arg(long, default_value_t = ElementOptions::default().max_iterations)]
+    #[arg(long, default_value_t = ElementOptions::default().max_iterations, allow_hyphen_values = true)]
     max_iterations: usize,
 }
 
@@ -91,17 +91,23 @@ pub fn run(args: &ElementArgs) -> Result<ExitCode, String> {
         args.horizontal_span.unwrap_or_default(),
         args.vertical_span.unwrap_or_default(),
     );
-    let s = solve(l, h, &p, None, &options).map_err(|e| e.to_string())?;
+    let s = match solve(l, h, &p, None, &options) {
+        Ok(s) => s,
+        // The inputs were fine but Newton failed or the forces overflow: exit 1, like a
+        // failed `msqs solve`; an input error is a bad argument (exit 2).
+        Err(e @ (ElementError::NoConvergence { .. } | ElementError::Overflow { .. })) => {
+            eprintln!("msqs: {e}");
+            return Ok(ExitCode::from(1));
+        }
+        Err(e) => return Err(e.to_string()),
+    };
     let points = args.profile.map(|n| profile(&s, &p, l, n));
     if args.json {
         let mut out = solution_json(&s);
         if let Some(points) = &points {
             out["profile"] = json!(points);
         }
-        println!(
-            "{}",
-            serde_json::to_string_pretty(&out).expect("JSON of numbers")
-        );
+        super::output::json(&out);
     } else {
         print_table(&s, l, h, &p, points.as_deref());
     }
@@ -115,7 +121,7 @@ fn print_table(
     p: &LineProperties,
     points: Option<&[ProfilePoint]>,
 ) {
-    println!(
+    outln!(
         "element: l = {l} m, h = {h} m, L = {} m, EA = {:e} N, W = {} N/m, CB = {}, anchor {}",
         p.L,
         p.EA,
@@ -127,7 +133,7 @@ fn print_table(
             "off the seabed"
         }
     );
-    println!("regime:  {}", s.regime);
+    outln!("regime:  {}", s.regime);
     let rows = [
         ("H", "horizontal fairlead force", s.H, "N"),
         ("V", "vertical fairlead force", s.V, "N"),
@@ -138,24 +144,28 @@ fn print_table(
         ("T_anch", "anchor tension", s.anchor_tension(), "N"),
     ];
     for (symbol, name, value, unit) in rows {
-        println!("  {symbol:<7} {value:>20.6} {unit:<2}  {name}");
+        outln!("  {symbol:<7} {value:>20.6} {unit:<2}  {name}");
     }
     let k = s.stiffness;
-    println!("  K_fairlead [N/m]  [[dH/dl, dH/dh], [dV/dl, dV/dh]]");
-    println!("    [{:>16.6e} {:>16.6e}]", k[0][0], k[0][1]);
-    println!("    [{:>16.6e} {:>16.6e}]", k[1][0], k[1][1]);
-    println!(
+    outln!("  K_fairlead [N/m]  [[dH/dl, dH/dh], [dV/dl, dV/dh]]");
+    outln!("    [{:>16.6e} {:>16.6e}]", k[0][0], k[0][1]);
+    outln!("    [{:>16.6e} {:>16.6e}]", k[1][0], k[1][1]);
+    outln!(
         "solver:  {} Newton iterations, last correction {:.2e} (relative)",
-        s.iterations, s.residual
+        s.iterations,
+        s.residual
     );
     if let Some(points) = points {
-        println!("profile:");
-        println!(
+        outln!("profile:");
+        outln!(
             "  {:>12} {:>14} {:>14} {:>16}",
-            "s [m]", "x [m]", "z [m]", "T [N]"
+            "s [m]",
+            "x [m]",
+            "z [m]",
+            "T [N]"
         );
         for q in points {
-            println!("  {:>12.4} {:>14.6} {:>14.6} {:>16.3}", q.s, q.x, q.z, q.T);
+            outln!("  {:>12.4} {:>14.6} {:>14.6} {:>16.3}", q.s, q.x, q.z, q.T);
         }
     }
 }
@@ -202,21 +212,23 @@ fn run_cases(
     }
     if args.json {
         let out = json!({ "results": results });
-        println!(
-            "{}",
-            serde_json::to_string_pretty(&out).expect("JSON of numbers")
-        );
+        super::output::json(&out);
     } else {
-        println!(
+        outln!(
             "{:<26} {:>16} {:>16} {:>16} {:>16} {:>12}  regime",
-            "id", "H [N]", "V [N]", "HA [N]", "VA [N]", "LB [m]"
+            "id",
+            "H [N]",
+            "V [N]",
+            "HA [N]",
+            "VA [N]",
+            "LB [m]"
         );
         for r in &results {
             if let Some(e) = r["error"].as_str() {
-                println!("{:<26} error: {e}", r["id"].as_str().unwrap_or("?"));
+                outln!("{:<26} error: {e}", r["id"].as_str().unwrap_or("?"));
             } else {
                 let f = |k: &str| r[k].as_f64().unwrap_or(f64::NAN);
-                println!(
+                outln!(
                     "{:<26} {:>16.4} {:>16.4} {:>16.4} {:>16.4} {:>12.4}  {}",
                     r["id"].as_str().unwrap_or("?"),
                     f("H"),

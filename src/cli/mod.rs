@@ -1,4 +1,6 @@
 //! The subcommands of the `msqs` binary.
+#[macro_use]
+pub mod output;
 pub mod bench;
 pub mod element;
 pub mod plot;

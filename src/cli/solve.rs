@@ -18,13 +18,13 @@ use serde_json::{json, Value};
 pub struct EnvironmentArgs {
     /// Water depth [m]; the seabed is z = -depth. Default: the depth of the deepest Fix node
     /// (required for MAP++ decks that write `depth`).
-    #[arg(long, value_name = "D")]
+    #[arg(long, value_name = "D", allow_hyphen_values = true)]
     depth: Option<f64>,
     /// Water density [kg/m^3] (default 1025).
-    #[arg(long, value_name = "R")]
+    #[arg(long, value_name = "R", allow_hyphen_values = true)]
     rho: Option<f64>,
     /// Gravity [m/s^2] (default 9.81; OpenFAST uses 9.80665).
-    #[arg(long, value_name = "G")]
+    #[arg(long, value_name = "G", allow_hyphen_values = true)]
     g: Option<f64>,
 }
 
@@ -46,11 +46,7 @@ pub struct SolveArgs {
     /// [deg]. A vessel point p (deck coordinates) goes to (x, y, z) + R p with
     /// R = Rz(yaw) Ry(pitch) Rx(roll): roll about x first, then pitch about y, then yaw about z,
     /// about fixed global axes.
-    #[arg(
-        long,
-        value_name = "x,y,z,roll,pitch,yaw",
-        allow_negative_numbers = true
-    )]
+    #[arg(long, value_name = "x,y,z,roll,pitch,yaw", allow_hyphen_values = true)]
     pose: Option<String>,
     /// Print JSON instead of tables.
     #[arg(long)]
@@ -59,7 +55,7 @@ pub struct SolveArgs {
     #[arg(long, value_name = "FILE")]
     plot: Option<PathBuf>,
     /// Add N points (s, x, y, z, T) of each element's profile in global coordinates (N >= 2).
-    #[arg(long, value_name = "N")]
+    #[arg(long, value_name = "N", allow_hyphen_values = true)]
     profile: Option<usize>,
     /// Print the linearised stiffness at the solution: `body` (the default) the 6x6 K_body of
     /// the Vessel nodes moving as one rigid body, `nodes` also the 3n x 3n K_nodes. K = -dF/dq,
@@ -69,10 +65,10 @@ pub struct SolveArgs {
           value_parser = ["body", "nodes"])]
     stiffness: Option<String>,
     /// Outer tolerance: the largest node force residual relative to the force scale [-].
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     tolerance: Option<f64>,
     /// Outer Newton iteration limit.
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     max_iterations: Option<usize>,
 }
 
@@ -109,7 +105,7 @@ fn kind_name(kind: NodeKind) -> &'static str {
 pub fn check(args: &CheckArgs) -> Result<ExitCode, String> {
     let system = load(&args.deck, &args.environment)?;
     let env = system.environment;
-    println!(
+    outln!(
         "{}: {} nodes, {} elements; depth {} m, rho {} kg/m^3, g {} m/s^2",
         args.deck.display(),
         system.nodes.len(),
@@ -128,19 +124,19 @@ pub fn check(args: &CheckArgs) -> Result<ExitCode, String> {
         .iter()
         .map(|q| format!("node {} F{}", system.nodes[q.node].id, q.axis.name()))
         .collect();
-    println!("unknowns ({}): {}", unknowns.len(), list(&unknowns));
-    println!("equations ({}): {}", equations.len(), list(&equations));
+    outln!("unknowns ({}): {}", unknowns.len(), list(&unknowns));
+    outln!("equations ({}): {}", equations.len(), list(&equations));
     let seabed: Vec<String> = system
         .elements
         .iter()
         .filter(|e| e.properties.anchor_on_seabed)
         .map(|e| e.id.to_string())
         .collect();
-    println!("elements that may rest on the seabed: {}", list(&seabed));
+    outln!("elements that may rest on the seabed: {}", list(&seabed));
     if system.unknowns.is_empty() {
-        println!("no outer loop: every element is solved on its own");
+        outln!("no outer loop: every element is solved on its own");
     }
-    println!("ok: the counts match");
+    outln!("ok: the counts match");
     Ok(ExitCode::SUCCESS)
 }
 
@@ -257,10 +253,7 @@ pub fn run(args: &SolveArgs) -> Result<ExitCode, String> {
             out["stiffness"] = block;
             out["body_load"] = json!(k.load);
         }
-        println!(
-            "{}",
-            serde_json::to_string_pretty(&out).expect("JSON of numbers")
-        );
+        super::output::json(&out);
     } else {
         print_tables(system, &solution, args.profile);
         if let Some(k) = &stiffness {
@@ -278,44 +271,49 @@ struct Stiffness {
 }
 
 fn print_stiffness(system: &System, k: &Stiffness) {
-    println!();
+    outln!();
     let names = ["x", "y", "z", "roll", "pitch", "yaw"];
-    println!(
+    outln!(
         "body load on the vessel (moments about the reference point): Fx {:.1} N, Fy {:.1} N, \
          Fz {:.1} N, Mx {:.1} N m, My {:.1} N m, Mz {:.1} N m",
-        k.load[0], k.load[1], k.load[2], k.load[3], k.load[4], k.load[5]
+        k.load[0],
+        k.load[1],
+        k.load[2],
+        k.load[3],
+        k.load[4],
+        k.load[5]
     );
-    println!("K_body = -d(load)/d(x, y, z, roll, pitch, yaw) [N/m, N/rad, N m/m, N m/rad]:");
-    print!("  {:>6}", "");
+    outln!("K_body = -d(load)/d(x, y, z, roll, pitch, yaw) [N/m, N/rad, N m/m, N m/rad]:");
+    out!("  {:>6}", "");
     for n in names {
-        print!(" {n:>13}");
+        out!(" {n:>13}");
     }
-    println!();
+    outln!();
     for (i, row) in k.body.iter().enumerate() {
-        print!("  {:>6}", names[i]);
+        out!("  {:>6}", names[i]);
         for v in row {
-            print!(" {v:>13.5e}");
+            out!(" {v:>13.5e}");
         }
-        println!();
+        outln!();
     }
     if let Some(nodes) = &k.nodes {
-        println!("K_nodes = -dF/dx of the Vessel nodes [N/m] (rows and columns: node axis):");
+        outln!("K_nodes = -dF/dx of the Vessel nodes [N/m] (rows and columns: node axis):");
         let labels: Vec<String> = nodes
             .nodes
             .iter()
             .flat_map(|&i| ["x", "y", "z"].map(|a| format!("{}{a}", system.nodes[i].id)))
             .collect();
-        print!("  {:>6}", "");
+        out!("  {:>6}", "");
         for l in &labels {
-            print!(" {l:>12}");
+            out!(" {l:>12}");
         }
-        println!();
+        outln!();
         for (i, row) in nodes.matrix.iter().enumerate() {
-            print!("  {:>6}", labels[i]);
+            out!("  {:>6}", labels[i]);
             for v in row {
-                print!(" {v:>12.4e}");
+                out!(" {v:>12.4e}");
             }
-            println!();
+            outln!();
         }
     }
 }
@@ -402,12 +400,14 @@ fn solution_json(system: &System, s: &Solution, profile: Option<usize>) -> Value
 
 fn print_tables(system: &System, s: &Solution, profile: Option<usize>) {
     let env = system.environment;
-    println!(
+    outln!(
         "environment: depth {} m, rho {} kg/m^3, g {} m/s^2",
-        env.depth, env.rho, env.g
+        env.depth,
+        env.rho,
+        env.g
     );
-    println!();
-    println!(
+    outln!();
+    outln!(
         "{:>4} {:>5} {:>5} {:>10} {:>10} {:>10} {:>13} {:>13} {:>13} {:>13} {:>9} {:>13} {:>13}  regime",
         "elem", "anch", "fair", "l [m]", "h [m]", "L [m]", "H [N]", "V [N]", "HA [N]", "VA [N]",
         "L_B [m]", "T_fair [N]", "T_anch [N]"
@@ -415,7 +415,7 @@ fn print_tables(system: &System, s: &Solution, profile: Option<usize>) {
     for (i, e) in system.elements.iter().enumerate() {
         let st = &s.elements[i];
         let x = &st.solution;
-        println!(
+        outln!(
             "{:>4} {:>5} {:>5} {:>10.3} {:>10.3} {:>10.3} {:>13.1} {:>13.1} {:>13.1} {:>13.1} {:>9.3} {:>13.1} {:>13.1}  {}",
             e.id,
             system.nodes[e.anchor].id,
@@ -433,15 +433,22 @@ fn print_tables(system: &System, s: &Solution, profile: Option<usize>) {
             x.regime
         );
     }
-    println!();
-    println!(
+    outln!();
+    outln!(
         "{:>4} {:>8} {:>12} {:>12} {:>12} {:>14} {:>14} {:>14}",
-        "node", "kind", "x [m]", "y [m]", "z [m]", "Fx [N]", "Fy [N]", "Fz [N]"
+        "node",
+        "kind",
+        "x [m]",
+        "y [m]",
+        "z [m]",
+        "Fx [N]",
+        "Fy [N]",
+        "Fz [N]"
     );
     for (i, n) in system.nodes.iter().enumerate() {
         let p = s.positions[i];
         let f = s.node_forces[i];
-        println!(
+        outln!(
             "{:>4} {:>8} {:>12.4} {:>12.4} {:>12.4} {:>14.1} {:>14.1} {:>14.1}",
             n.id,
             kind_name(n.kind),
@@ -453,29 +460,37 @@ fn print_tables(system: &System, s: &Solution, profile: Option<usize>) {
             f[2]
         );
     }
-    println!("(node F: the external force on the node, paper Eq. 16 sign: a reaction at Fix and");
-    println!(" Vessel nodes; the load the lines put on a vessel node is -F)");
-    println!();
+    outln!("(node F: the external force on the node, paper Eq. 16 sign: a reaction at Fix and");
+    outln!(" Vessel nodes; the load the lines put on a vessel node is -F)");
+    outln!();
     if s.iterations == 0 {
-        println!("solver: no outer loop needed (no Connect nodes, no iterated lengths)");
+        outln!("solver: no outer loop needed (no Connect nodes, no iterated lengths)");
     } else {
-        println!(
+        outln!(
             "solver: {} outer Newton iterations, largest node residual {:.2e} of the force scale {:.4e} N",
             s.iterations, s.residual, s.force_scale
         );
     }
     if let Some(n) = profile {
         for (i, e) in system.elements.iter().enumerate() {
-            println!();
-            println!("element {} profile:", e.id);
-            println!(
+            outln!();
+            outln!("element {} profile:", e.id);
+            outln!(
                 "  {:>10} {:>12} {:>12} {:>12} {:>14}",
-                "s [m]", "x [m]", "y [m]", "z [m]", "T [N]"
+                "s [m]",
+                "x [m]",
+                "y [m]",
+                "z [m]",
+                "T [N]"
             );
             for p in global_profile(system, s, i, n) {
-                println!(
+                outln!(
                     "  {:>10.3} {:>12.4} {:>12.4} {:>12.4} {:>14.1}",
-                    p[0], p[1], p[2], p[3], p[4]
+                    p[0],
+                    p[1],
+                    p[2],
+                    p[3],
+                    p[4]
                 );
             }
         }

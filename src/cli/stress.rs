@@ -48,19 +48,16 @@ pub fn run(args: &StressArgs) -> Result<ExitCode, String> {
         if args.json {
             let mut v = outcome_json(&r);
             v["log"] = json!(r.log);
-            println!(
-                "{}",
-                serde_json::to_string_pretty(&v).map_err(|e| e.to_string())?
-            );
+            super::output::json(&v);
         } else {
-            println!("scene {index} (seed {}): {}", args.seed, r.description);
+            outln!("scene {index} (seed {}): {}", args.seed, r.description);
             for line in &r.log {
-                println!("  {line}");
+                outln!("  {line}");
             }
             match &r.outcome {
-                Outcome::Verified => println!("verified"),
-                Outcome::Rejected(m) => println!("rejected: {m}"),
-                Outcome::Failed(m) => println!("FAILED: {m}"),
+                Outcome::Verified => outln!("verified"),
+                Outcome::Rejected(m) => outln!("rejected: {m}"),
+                Outcome::Failed(m) => outln!("FAILED: {m}"),
             }
         }
         let failed = matches!(r.outcome, Outcome::Failed(_));
@@ -102,12 +99,9 @@ pub fn run(args: &StressArgs) -> Result<ExitCode, String> {
             "families": rows,
             "failures": failures.iter().map(|r| outcome_json(r)).collect::<Vec<_>>(),
         });
-        println!(
-            "{}",
-            serde_json::to_string_pretty(&v).map_err(|e| e.to_string())?
-        );
+        super::output::json(&v);
     } else {
-        println!(
+        outln!(
             "msqs stress --seed {} --count {}: checks span residual <= {:e} of L, force \
              residual <= {:e} of the force scale",
             args.seed,
@@ -115,7 +109,7 @@ pub fn run(args: &StressArgs) -> Result<ExitCode, String> {
             stress::SPAN_TOLERANCE,
             stress::FORCE_TOLERANCE
         );
-        println!(
+        outln!(
             "{:<14} {:>6} {:>8} {:>8} {:>6} {:>11} {:>11} {:>11} {:>11} {:>11}",
             "family",
             "count",
@@ -133,7 +127,7 @@ pub fn run(args: &StressArgs) -> Result<ExitCode, String> {
             n += s.count;
             v += s.verified;
             rj += s.rejected;
-            println!(
+            outln!(
                 "{:<14} {:>6} {:>8} {:>8} {:>6} {:>11.3e} {:>11.3e} {:>11.3e} {:>11.3e} {:>9.2} us",
                 s.family.name(),
                 s.count,
@@ -147,25 +141,28 @@ pub fn run(args: &StressArgs) -> Result<ExitCode, String> {
                 s.median_solve_time * 1e6
             );
         }
-        println!("{:<14} {:>6} {:>8} {:>8} {:>6}", "total", n, v, rj, failed);
-        println!("wall time {wall:.2} s");
+        outln!("{:<14} {:>6} {:>8} {:>8} {:>6}", "total", n, v, rj, failed);
+        outln!("wall time {wall:.2} s");
         for r in results
             .iter()
             .filter(|r| matches!(r.outcome, Outcome::Rejected(_)))
             .take(5)
         {
             if let Outcome::Rejected(m) = &r.outcome {
-                println!(
+                outln!(
                     "rejected (example) --seed {} --only {}: {m}",
-                    args.seed, r.index
+                    args.seed,
+                    r.index
                 );
             }
         }
         for r in &failures {
             if let Outcome::Failed(m) = &r.outcome {
-                println!(
+                outln!(
                     "FAILED --seed {} --only {}: {} :: {m}",
-                    args.seed, r.index, r.description
+                    args.seed,
+                    r.index,
+                    r.description
                 );
             }
         }

@@ -416,7 +416,7 @@ pub fn run(args: &BenchArgs) -> Result<ExitCode, String> {
                 t0.elapsed().as_secs_f64()
             );
         }
-        None => print!("{markdown}"),
+        None => out!("{markdown}"),
     }
     Ok(ExitCode::SUCCESS)
 }
