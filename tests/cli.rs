@@ -385,3 +385,118 @@ fn element_takes_negative_numbers_with_exponents() {
     assert_eq!(code, 0, "{err}");
     assert!(serde_json::from_str::<Value>(&out).is_ok(), "{out}");
 }
+
+/// Runs msqs under a 3 GB address-space limit (`ulimit -v`), as the issue asks.
+fn msqs_limited(args: &[&str]) -> (i32, String, String, f64) {
+    let t0 = std::time::Instant::now();
+    let out = Command::new("sh")
+        .arg("-c")
+        .arg("ulimit -v 3000000 && exec \"$0\" \"$@\"")
+        .arg(env!("CARGO_BIN_EXE_msqs"))
+        .args(args)
+        .output()
+        .expect("run msqs under sh");
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+        t0.elapsed().as_secs_f64(),
+    )
+}
+
+#[test]
+fn a_million_repeat_angles_are_refused_at_once() {
+    let dir = std::env::temp_dir().join(format!("msqs-caps-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let angles: Vec<String> = (1..=1_000_000)
+        .map(|k| format!("{}", k % 359 + 1))
+        .collect();
+    let text = std::fs::read_to_string(deck("OC3Hywind_MAP.dat"))
+        .unwrap()
+        .replace("repeat 240 120", &format!("repeat {}", angles.join(" ")));
+    let path = dir.join("repeat.dat");
+    std::fs::write(&path, text).unwrap();
+    for command in ["check", "solve"] {
+        let (code, _, err, seconds) =
+            msqs_limited(&[command, path.to_str().unwrap(), "--depth", "320"]);
+        assert_eq!(code, 2, "{err}");
+        assert!(
+            err.contains("at most 1000 repeat angles (copies) in all, the deck has 1000000")
+                && err.contains("column"),
+            "{err}"
+        );
+        assert!(seconds < 10.0, "{seconds} s");
+    }
+    // Few angles but a large pattern: the total node count is capped.
+    let rows: String = (3..=40_000)
+        .map(|k| format!("{k} Connect #{k} #0 #-100 0 0 0 0 0\n"))
+        .collect();
+    let text = std::fs::read_to_string(deck("OC3Hywind_MAP.dat"))
+        .unwrap()
+        .replace("repeat 240 120", "repeat 90 180")
+        .replacen(
+            "---------------------- LINE PROPERTIES",
+            &format!("{rows}---------------------- LINE PROPERTIES"),
+            1,
+        );
+    std::fs::write(&path, text).unwrap();
+    let (code, _, err, _) = msqs_limited(&["check", path.to_str().unwrap(), "--depth", "320"]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("at most 100000 nodes with the repeat copies")
+            && err.contains("120000 in all"),
+        "{err}"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn a_million_profile_points_are_refused_at_once() {
+    let (code, _, err, seconds) =
+        msqs_limited(&["solve", &deck("fig4.map"), "--profile", "1000000", "--json"]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("at most 100000 points per element"), "{err}");
+    assert!(seconds < 10.0, "{seconds} s");
+    let mut args = PAPER_LINE.to_vec();
+    args.extend(["--profile", "1000000", "--json"]);
+    let (code, _, err, _) = msqs_limited(&args);
+    assert_eq!(code, 2, "{err}");
+    // The cap itself is cheap: fig4's 3 x 100,000 points are written as they are made.
+    let (code, out, err, _) =
+        msqs_limited(&["solve", &deck("fig4.map"), "--profile", "100000", "--json"]);
+    assert_eq!(code, 0, "{err}");
+    let v: Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(
+        v["elements"][2]["profile"].as_array().unwrap().len(),
+        100_000
+    );
+}
+
+#[test]
+fn invalid_utf8_in_a_deck_is_located() {
+    let dir = std::env::temp_dir().join(format!("msqs-utf8-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let mut bytes = std::fs::read(deck("fig4.map")).unwrap();
+    // A Latin-1 degree sign (0xb0) after "ok, " on a new third line: line 3, column 5.
+    let second_line_end = bytes
+        .iter()
+        .enumerate()
+        .filter(|(_, &b)| b == b'\n')
+        .nth(1)
+        .unwrap()
+        .0;
+    let insert: &[u8] = b"ok, \xb0C\n";
+    bytes.splice(
+        second_line_end + 1..second_line_end + 1,
+        insert.iter().copied(),
+    );
+    let path = dir.join("latin1.map");
+    std::fs::write(&path, bytes).unwrap();
+    let (code, _, err) = msqs(&["check", path.to_str().unwrap()]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("deck line 3, column 5: expected UTF-8") && err.contains("\\xb0"),
+        "{err}"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}

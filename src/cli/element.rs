@@ -72,11 +72,7 @@ pub fn run(args: &ElementArgs) -> Result<ExitCode, String> {
         tolerance: args.tolerance,
         max_iterations: args.max_iterations,
     };
-    if let Some(n) = args.profile {
-        if n < 2 {
-            return Err(format!("--profile needs at least 2 points, got {n}"));
-        }
-    }
+    super::check_profile(args.profile)?;
     if let Some(path) = &args.cases {
         return run_cases(path, args, &options);
     }

@@ -11,6 +11,8 @@ use msqs::equilibrium::{ElementState, Equilibrium, Solution};
 use msqs::model::{EnvironmentSettings, System};
 use msqs::stiffness::{body_load, body_stiffness, NodeStiffness};
 use msqs::vessel::Pose;
+use serde::ser::SerializeSeq;
+use serde::Serialize;
 use serde_json::{json, Value};
 
 /// Where the deck's water and gravity come from.
@@ -74,9 +76,8 @@ pub struct SolveArgs {
 
 /// Reads and converts a deck, printing every warning to stderr.
 fn load(path: &Path, env: &EnvironmentArgs) -> Result<System, String> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
-    let parsed = deck::parse(&text).map_err(|e| format!("{}: {e}", path.display()))?;
+    let bytes = std::fs::read(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+    let parsed = deck::parse_bytes(&bytes).map_err(|e| format!("{}: {e}", path.display()))?;
     for w in &parsed.warnings {
         eprintln!("msqs: {}: {w}", path.display());
     }
@@ -167,11 +168,7 @@ fn parse_pose(text: &str) -> Result<Pose, String> {
 }
 
 pub fn run(args: &SolveArgs) -> Result<ExitCode, String> {
-    if let Some(n) = args.profile {
-        if n < 2 {
-            return Err(format!("--profile needs at least 2 points, got {n}"));
-        }
-    }
+    super::check_profile(args.profile)?;
     if let Some(plot) = &args.plot {
         if plot.extension().and_then(|e| e.to_str()) != Some("svg") {
             return Err(format!(
@@ -250,8 +247,8 @@ pub fn run(args: &SolveArgs) -> Result<ExitCode, String> {
                     .map(|&i| system.nodes[i].id)
                     .collect::<Vec<_>>());
             }
-            out["stiffness"] = block;
-            out["body_load"] = json!(k.load);
+            out.fields["stiffness"] = block;
+            out.fields["body_load"] = json!(k.load);
         }
         super::output::json(&out);
     } else {
@@ -325,6 +322,20 @@ pub fn global_profile(
     index: usize,
     n: usize,
 ) -> Vec<[f64; 5]> {
+    (0..n)
+        .map(|k| global_point(system, solution, index, n, k))
+        .collect()
+}
+
+/// Point `k` of `n` (evenly spaced in s) of an element's profile in global coordinates:
+/// s, x, y, z, T.
+fn global_point(
+    system: &System,
+    solution: &Solution,
+    index: usize,
+    n: usize,
+    k: usize,
+) -> [f64; 5] {
     let e = &system.elements[index];
     let state: &ElementState = &solution.elements[index];
     let props = LineProperties {
@@ -332,29 +343,29 @@ pub fn global_profile(
         ..e.properties
     };
     let anchor = solution.positions[e.anchor];
-    (0..n)
-        .map(|k| {
-            let s = state.L * k as f64 / (n - 1) as f64;
-            let q = profile_point(
-                state.solution.H,
-                state.solution.V,
-                state.solution.regime,
-                &props,
-                state.l,
-                s,
-            );
-            [
-                s,
-                anchor[0] + q.x * state.direction[0],
-                anchor[1] + q.x * state.direction[1],
-                anchor[2] + q.z,
-                q.T,
-            ]
-        })
-        .collect()
+    let s = state.L * k as f64 / (n - 1) as f64;
+    let q = profile_point(
+        state.solution.H,
+        state.solution.V,
+        state.solution.regime,
+        &props,
+        state.l,
+        s,
+    );
+    [
+        s,
+        anchor[0] + q.x * state.direction[0],
+        anchor[1] + q.x * state.direction[1],
+        anchor[2] + q.z,
+        q.T,
+    ]
 }
 
-fn solution_json(system: &System, s: &Solution, profile: Option<usize>) -> Value {
+fn solution_json<'a>(
+    system: &'a System,
+    s: &'a Solution,
+    profile: Option<usize>,
+) -> SolutionJson<'a> {
     let env = system.environment;
     let nodes: Vec<Value> = system
         .nodes
@@ -367,35 +378,90 @@ fn solution_json(system: &System, s: &Solution, profile: Option<usize>) -> Value
                    "Fx": f[0], "Fy": f[1], "Fz": f[2]})
         })
         .collect();
-    let elements: Vec<Value> = system
+    let elements: Vec<ElementJson> = system
         .elements
         .iter()
         .enumerate()
         .map(|(i, e)| {
             let st = &s.elements[i];
             let x = &st.solution;
-            let mut v = json!({
+            let v = json!({
                 "id": e.id, "anchor": system.nodes[e.anchor].id,
                 "fairlead": system.nodes[e.fairlead].id,
                 "l": st.l, "h": st.h, "L": st.L, "H": x.H, "V": x.V, "HA": x.HA, "VA": x.VA,
                 "LB": x.LB, "T_fair": x.fairlead_tension(), "T_anch": x.anchor_tension(),
                 "regime": x.regime.id(),
             });
-            if let Some(n) = profile {
-                v["profile"] = global_profile(system, s, i, n)
-                    .iter()
-                    .map(|p| json!({"s": p[0], "x": p[1], "y": p[2], "z": p[3], "T": p[4]}))
-                    .collect();
+            ElementJson {
+                fields: v,
+                profile: profile.map(|n| ProfileJson {
+                    system,
+                    solution: s,
+                    index: i,
+                    n,
+                }),
             }
-            v
         })
         .collect();
-    json!({
-        "environment": {"depth": env.depth, "rho": env.rho, "g": env.g},
-        "nodes": nodes,
-        "elements": elements,
-        "solver": {"iterations": s.iterations, "residual": s.residual},
-    })
+    SolutionJson {
+        fields: json!({
+            "environment": {"depth": env.depth, "rho": env.rho, "g": env.g},
+            "nodes": nodes,
+            "solver": {"iterations": s.iterations, "residual": s.residual},
+        }),
+        elements,
+    }
+}
+
+/// The JSON of a solution: written as it is made, so that the profile points (N per
+/// element) cost no memory (a `serde_json::Value` of one point took about 2 kB).
+#[derive(Serialize)]
+struct SolutionJson<'a> {
+    #[serde(flatten)]
+    fields: Value,
+    elements: Vec<ElementJson<'a>>,
+}
+
+#[derive(Serialize)]
+struct ElementJson<'a> {
+    #[serde(flatten)]
+    fields: Value,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    profile: Option<ProfileJson<'a>>,
+}
+
+/// An element's `profile`: its `n` points, each computed when it is written.
+struct ProfileJson<'a> {
+    system: &'a System,
+    solution: &'a Solution,
+    index: usize,
+    n: usize,
+}
+
+impl Serialize for ProfileJson<'_> {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        #[derive(Serialize)]
+        #[allow(non_snake_case)]
+        struct Point {
+            s: f64,
+            x: f64,
+            y: f64,
+            z: f64,
+            T: f64,
+        }
+        let mut seq = serializer.serialize_seq(Some(self.n))?;
+        for k in 0..self.n {
+            let p = global_point(self.system, self.solution, self.index, self.n, k);
+            seq.serialize_element(&Point {
+                s: p[0],
+                x: p[1],
+                y: p[2],
+                z: p[3],
+                T: p[4],
+            })?;
+        }
+        seq.end()
+    }
 }
 
 fn print_tables(system: &System, s: &Solution, profile: Option<usize>) {
@@ -483,7 +549,8 @@ fn print_tables(system: &System, s: &Solution, profile: Option<usize>) {
                 "z [m]",
                 "T [N]"
             );
-            for p in global_profile(system, s, i, n) {
+            for k in 0..n {
+                let p = global_point(system, s, i, n, k);
                 outln!(
                     "  {:>10.3} {:>12.4} {:>12.4} {:>12.4} {:>14.1}",
                     p[0],

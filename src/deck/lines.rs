@@ -3,7 +3,7 @@
 
 use super::error::{DeckError, DeckWarning};
 use super::lex::{value, Row, Token};
-use super::table::{expect_id, leading_columns, match_header, Body};
+use super::table::{check_row_count, expect_id, leading_columns, match_header, Body};
 use super::types::{Line, LineType, Value};
 
 const HEADER: &str = "Element LineType UnstrLen NodeAnch NodeFair Flags";
@@ -75,6 +75,7 @@ pub(crate) fn parse(
             )));
         }
     }
+    check_row_count(rows, super::MAX_LINES, "lines")?;
     let mut lines = Vec::with_capacity(rows.len());
     for (i, row) in rows.iter().enumerate() {
         lines.push(line(row, i + 1, line_types, node_count, warnings)?);

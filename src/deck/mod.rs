@@ -49,6 +49,51 @@ pub struct Parsed {
     pub warnings: Vec<DeckWarning>,
 }
 
+/// At most this many nodes, and at most this many lines, in a deck with its `repeat` copies
+/// expanded. Real mooring systems have tens to a few thousand (a chain of 1000 segments is
+/// the largest benchmark); the cap leaves a hundredfold margin while bounding what a deck can
+/// cost: a system of 100,000 nodes takes a few hundred MB to build, solve and package as an
+/// FMU, where 2 million nodes took 931 MB to check and 6.9 GB to package.
+pub const MAX_NODES: usize = 100_000;
+/// At most this many lines (elements); see [`MAX_NODES`].
+pub const MAX_LINES: usize = 100_000;
+/// At most this many `repeat` angles (copies of the pattern) in all. Real patterns have a
+/// handful (OpenFAST's decks: 2); 1000 is one copy every 0.36 degrees.
+pub const MAX_REPEAT_COPIES: usize = 1_000;
+
+/// Reads a deck from its bytes: [`parse`], after checking that they are UTF-8 (an error
+/// points at the line and column of the first byte that is not).
+pub fn parse_bytes(bytes: &[u8]) -> Result<Parsed, DeckError> {
+    parse(utf8(bytes)?)
+}
+
+/// The bytes as text, or an error at the line and (character) column of the first byte
+/// that is not UTF-8.
+pub fn utf8(bytes: &[u8]) -> Result<&str, DeckError> {
+    std::str::from_utf8(bytes).map_err(|e| {
+        let valid = &bytes[..e.valid_up_to()];
+        let line_start = valid.iter().rposition(|&b| b == b'\n').map_or(0, |i| i + 1);
+        let line = valid.iter().filter(|&&b| b == b'\n').count() + 1;
+        // The valid prefix is UTF-8, so its characters can be counted.
+        let column = std::str::from_utf8(&valid[line_start..]).map_or(0, |t| t.chars().count()) + 1;
+        let bad = &bytes[e.valid_up_to()..];
+        let shown: Vec<String> = bad
+            .iter()
+            .take(e.error_len().unwrap_or(bad.len()).min(4))
+            .map(|b| format!("\\x{b:02x}"))
+            .collect();
+        DeckError::at(
+            line,
+            column,
+            "",
+            format!(
+                "expected UTF-8 text (or ASCII), found the byte(s) {}; save the deck as UTF-8",
+                shown.join("")
+            ),
+        )
+    })
+}
+
 /// Reads a deck in either format.
 pub fn parse(text: &str) -> Result<Parsed, DeckError> {
     let text = text.strip_prefix('\u{feff}').unwrap_or(text);
@@ -67,6 +112,7 @@ pub fn parse(text: &str) -> Result<Parsed, DeckError> {
     let options = options::parse(solver.as_ref(), format, &mut warnings)?;
     let nodes = nodes::parse(&node_table, !options.repeat_angles_deg.is_empty())?;
     let lines = lines::parse(&line_table, &line_types, nodes.len(), &mut warnings)?;
+    check_expanded_size(solver.as_ref(), &options, nodes.len(), lines.len())?;
     warnings.sort_by_key(|w| (w.line, w.column));
 
     Ok(Parsed {
@@ -137,4 +183,40 @@ fn split_sections(text: &str) -> Result<Vec<Body<'_>>, DeckError> {
         }
     }
     Ok(bodies)
+}
+
+/// The error if the deck's `repeat` copies would make more than [`MAX_NODES`] nodes or
+/// [`MAX_LINES`] lines, at the (last) `repeat` option: checked before anything is copied.
+fn check_expanded_size(
+    solver: Option<&Body<'_>>,
+    options: &SolverOptions,
+    nodes: usize,
+    lines: usize,
+) -> Result<(), DeckError> {
+    let copies = options.repeat_angles_deg.len();
+    if copies == 0 {
+        return Ok(());
+    }
+    let factor = copies + 1;
+    let (what, count, cap) = if nodes.saturating_mul(factor) > MAX_NODES {
+        ("nodes", nodes.saturating_mul(factor), MAX_NODES)
+    } else if lines.saturating_mul(factor) > MAX_LINES {
+        ("lines", lines.saturating_mul(factor), MAX_LINES)
+    } else {
+        return Ok(());
+    };
+    let token = solver
+        .into_iter()
+        .flat_map(|b| b.rows.iter())
+        .filter_map(|r| r.tokens.first())
+        .rfind(|t| t.text.eq_ignore_ascii_case("repeat"));
+    let message = format!(
+        "expected at most {cap} {what} with the repeat copies: {copies} angles make {factor} \
+         copies of the {} {what}, {count} in all",
+        if what == "nodes" { nodes } else { lines }
+    );
+    Err(match token {
+        Some(t) => t.error(message),
+        None => DeckError::whole(message),
+    })
 }

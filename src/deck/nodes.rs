@@ -2,7 +2,7 @@
 
 use super::error::DeckError;
 use super::lex::{height, number, value, Row, Token};
-use super::table::{exact_columns, expect_id, match_header, Body};
+use super::table::{check_row_count, exact_columns, expect_id, match_header, Body};
 use super::types::{Node, NodeKind};
 
 const HEADER: &str = "Node Type X Y Z M B FX FY FZ";
@@ -30,6 +30,7 @@ pub(crate) fn parse(body: &Body, repeating: bool) -> Result<Vec<Node>, DeckError
             "expected the NODE PROPERTIES header '{HEADER}' to end here"
         )));
     }
+    check_row_count(rows, super::MAX_NODES, "nodes")?;
     let nodes = rows
         .iter()
         .enumerate()

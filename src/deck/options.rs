@@ -13,6 +13,7 @@ use super::error::{DeckError, DeckWarning};
 use super::lex::{number, Row, Token};
 use super::table::Body;
 use super::types::{DeckFormat, RawOption, SolverOptions};
+use super::MAX_REPEAT_COPIES;
 
 /// MAP++ option words that msqs accepts and ignores (MAP++'s `check_uncaught_flag` list,
 /// minus the ones msqs maps).
@@ -114,7 +115,7 @@ fn apply(
     }
     match word.as_str() {
         "repeat" => {
-            let more = angles(row, name, args, warnings)?;
+            let more = angles(row, name, args, o.repeat_angles_deg.len(), warnings)?;
             o.repeat_angles_deg.extend(more);
         }
         w if MAPPP_IGNORED.contains(&w) => warnings.push(DeckWarning::at(
@@ -200,13 +201,23 @@ fn its(row: &Row, name: &Token, args: &[Token]) -> Result<usize, DeckError> {
     Ok(v as usize)
 }
 
-/// `repeat A B ...`: one or more angles [deg].
+/// `repeat A B ...`: one or more angles [deg], `before` of them on earlier `repeat` lines;
+/// at most [`MAX_REPEAT_COPIES`] in all.
 fn angles(
     row: &Row,
     name: &Token,
     args: &[Token],
+    before: usize,
     warnings: &mut Vec<DeckWarning>,
 ) -> Result<Vec<f64>, DeckError> {
+    if before + args.len() > MAX_REPEAT_COPIES {
+        let tok = &args[MAX_REPEAT_COPIES.saturating_sub(before).min(args.len() - 1)];
+        return Err(tok.error(format!(
+            "expected at most {MAX_REPEAT_COPIES} repeat angles (copies) in all, the deck has {}; \
+             the first past the cap is here",
+            before + args.len()
+        )));
+    }
     if args.is_empty() {
         return Err(DeckError::at(
             row.line,

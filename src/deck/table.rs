@@ -111,3 +111,19 @@ pub(crate) fn expect_id(token: &Token, expected: usize, what: &str) -> Result<us
         ))),
     }
 }
+
+/// The error if a table has more than `cap` data rows, at the first row past the cap.
+pub(crate) fn check_row_count(rows: &[Row], cap: usize, what: &str) -> Result<(), DeckError> {
+    match rows.get(cap) {
+        None => Ok(()),
+        Some(row) => {
+            let (column, token) = row.tokens.first().map_or((1, ""), |t| (t.column, t.text));
+            Err(DeckError::at(
+                row.line,
+                column,
+                token,
+                format!("expected at most {cap} {what}, found {}", rows.len()),
+            ))
+        }
+    }
+}
