@@ -62,25 +62,31 @@ pub enum ElementError {
     },
 }
 
+use crate::numfmt::Eng;
+
 impl std::fmt::Display for ElementError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
             ElementError::NonFinite { name, value } => {
-                write!(f, "{name} must be a finite number, got {value}")
+                write!(f, "{name} must be a finite number, got {}", Eng(*value))
             }
             ElementError::NotPositive { name, value } => {
-                write!(f, "{name} must be positive, got {value}")
+                write!(f, "{name} must be positive, got {}", Eng(*value))
             }
             ElementError::NegativeHorizontalSpan { l } => {
-                write!(f, "horizontal span l must be >= 0, got {l} m")
+                write!(f, "horizontal span l must be >= 0, got {} m", Eng(*l))
             }
             ElementError::NegativeFriction { CB } => {
-                write!(f, "seabed friction coefficient CB must be >= 0, got {CB}")
+                write!(
+                    f,
+                    "seabed friction coefficient CB must be >= 0, got {}",
+                    Eng(*CB)
+                )
             }
             ElementError::FairleadBelowSeabed { h } => write!(
                 f,
                 "the anchor is on the seabed but the fairlead is {} m below it",
-                -h
+                Eng(-h)
             ),
             ElementError::BadOptions {
                 tolerance,
@@ -88,11 +94,13 @@ impl std::fmt::Display for ElementError {
             } => write!(
                 f,
                 "solver options: tolerance must be in (0, 1) and iterations >= 1, got \
-                 tolerance {tolerance}, {max_iterations} iterations"
+                 tolerance {}, {max_iterations} iterations",
+                Eng(*tolerance)
             ),
             ElementError::Overflow { name, value } => write!(
                 f,
-                "the inputs give {name} = {value}: the solution overflows double precision"
+                "the inputs give {name} = {}: the solution overflows double precision",
+                Eng(*value)
             ),
             ElementError::NoConvergence {
                 iterations,
@@ -105,7 +113,11 @@ impl std::fmt::Display for ElementError {
             } => write!(
                 f,
                 "element did not converge after {iterations} iterations: scaled residual \
-                 {residual:.3e} at H = {H:.6e} N, V = {V:.6e} N (l = {l} m, h = {h} m, L = {L} m)"
+                 {} at H = {H:.6e} N, V = {V:.6e} N (l = {} m, h = {} m, L = {} m)",
+                Eng(*residual),
+                Eng(*l),
+                Eng(*h),
+                Eng(*L)
             ),
         }
     }

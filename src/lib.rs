@@ -23,6 +23,7 @@ pub mod element;
 pub mod equilibrium;
 pub mod fmi;
 pub mod model;
+pub mod numfmt;
 pub mod scenes;
 pub mod stiffness;
 pub mod stress;

@@ -138,11 +138,17 @@ pub enum ModelError {
     },
 }
 
+use crate::numfmt::Eng;
+
 impl std::fmt::Display for ModelError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
             ModelError::BadEnvironment { name, value } => {
-                write!(f, "{name} must be a positive finite number, got {value}")
+                write!(
+                    f,
+                    "{name} must be a positive finite number, got {}",
+                    Eng(*value)
+                )
             }
             ModelError::NoDepth => write!(
                 f,
@@ -150,8 +156,9 @@ impl std::fmt::Display for ModelError {
             ),
             ModelError::BelowSeabed { node, z, depth } => write!(
                 f,
-                "node {node} is at z = {z} m, below the seabed at z = {} m",
-                -depth
+                "node {node} is at z = {} m, below the seabed at z = {} m",
+                Eng(*z),
+                Eng(-depth)
             ),
             ModelError::BadLine { element, message } => write!(f, "element {element}: {message}"),
             ModelError::BadNode { node, message } => write!(f, "node {node}: {message}"),
@@ -459,20 +466,20 @@ fn check_line(id: usize, p: &LineProperties) -> Result<(), ModelError> {
     if !(p.L.is_finite() && p.L > 0.0) {
         return bad(format!(
             "unstretched length must be positive, got {} m",
-            p.L
+            Eng(p.L)
         ));
     }
     if !(p.EA.is_finite() && p.EA > 0.0) {
         return bad(format!(
             "axial stiffness EA must be positive, got {} N",
-            p.EA
+            Eng(p.EA)
         ));
     }
     if !p.W.is_finite() {
-        return bad(format!("weight per length is not finite: {} N/m", p.W));
+        return bad(format!("weight per length is not finite: {} N/m", Eng(p.W)));
     }
     if !(p.CB.is_finite() && p.CB >= 0.0) {
-        return bad(format!("seabed friction must be >= 0, got {}", p.CB));
+        return bad(format!("seabed friction must be >= 0, got {}", Eng(p.CB)));
     }
     Ok(())
 }

@@ -500,3 +500,32 @@ fn invalid_utf8_in_a_deck_is_located() {
     );
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn numbers_in_messages_are_short() {
+    let line = |span: &str, ea: &str, seabed: bool| {
+        let mut args = vec![
+            "element",
+            "--horizontal-span",
+            "300",
+            "--vertical-span",
+            span,
+            "--length",
+            "400",
+            "--ea",
+            ea,
+            "--weight",
+            "100",
+        ];
+        if seabed {
+            args.push("--on-seabed");
+        }
+        msqs(&args)
+    };
+    let (code, _, err) = line("-0.000001036146500155155", "1e9", true);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("the fairlead is 1.036e-6 m below it"), "{err}");
+    let (code, _, err) = line("10", "-1e300", false);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("got -1e300") && err.len() < 200, "{err}");
+}
