@@ -58,7 +58,7 @@ impl Instance {
             )));
         }
         for &vr in unknowns {
-            let v = self.variable_for(F, vr)?;
+            let v = self.variable(F, vr)?;
             if !v.is_continuous_output() {
                 return Err(Failure::error(format!(
                     "{F}: unknown {} is not a continuous Real output (solver.* are discrete)",
@@ -69,7 +69,7 @@ impl Instance {
         let mut inputs = Vec::new();
         let mut parameters = Vec::new();
         for (&vr, &dv) in knowns.iter().zip(dv_known) {
-            let v = self.variable_for(F, vr)?;
+            let v = self.variable(F, vr)?;
             let index = vr as usize - 1;
             match (v.causality, v.kind) {
                 (Causality::Input, _) => inputs.push((index, dv)),
@@ -135,21 +135,6 @@ impl Instance {
             *slot = rates[u];
         }
         Ok(status)
-    }
-
-    fn variable_for(
-        &self,
-        function: &str,
-        vr: u32,
-    ) -> Result<&super::variables::Variable, Failure> {
-        vr.checked_sub(1)
-            .and_then(|i| self.variables.get(i as usize))
-            .ok_or_else(|| {
-                Failure::error(format!(
-                    "{function}: value reference {vr} is not a variable of this FMU (1..={})",
-                    self.variables.len()
-                ))
-            })
     }
 
     /// The vessel motion of the input direction `inputs` (variable index, dv).

@@ -428,7 +428,7 @@ impl Instance {
         Ok(Status::Ok)
     }
 
-    fn variable(&self, function: &str, vr: u32) -> Result<&Variable, Failure> {
+    pub(super) fn variable(&self, function: &str, vr: u32) -> Result<&Variable, Failure> {
         vr.checked_sub(1)
             .and_then(|i| self.variables.get(i as usize))
             .ok_or_else(|| {
