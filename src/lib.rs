@@ -27,4 +27,5 @@ pub mod numfmt;
 pub mod scenes;
 pub mod stiffness;
 pub mod stress;
+pub mod utc;
 pub mod vessel;

@@ -284,25 +284,11 @@ fn bench_decks_are_solvable_decks() {
 #[test]
 fn a_closed_pipe_ends_the_output_quietly() {
     use std::process::Stdio;
+    let element = [&PAPER_LINE[..], &["--json", "--profile", "20000"]].concat();
     let cases: [&[&str]; 3] = [
         &["solve", &deck("fig4.map"), "--json", "--profile", "5000"],
         &["solve", &deck("fig4.map"), "--profile", "5000"],
-        &[
-            "element",
-            "--horizontal-span",
-            "325",
-            "--vertical-span",
-            "350",
-            "--length",
-            "500",
-            "--ea",
-            "9.8175e9",
-            "--weight",
-            "2877.245",
-            "--json",
-            "--profile",
-            "20000",
-        ],
+        &element,
     ];
     for args in cases {
         let mut child = Command::new(env!("CARGO_BIN_EXE_msqs"))

@@ -19,7 +19,6 @@
 use super::instance::{euler_rate_axis, Failure, Instance, Phase, Status};
 use super::variables::{Binding, Causality, LineQuantity, VarType};
 use crate::catenary::LineProperties;
-use crate::element::ElementOptions;
 
 /// The step of the central differences, relative to a known's scale.
 const STEP: f64 = 1e-5;
@@ -334,15 +333,7 @@ impl Instance {
 
     /// A copy of this instance for internal re-solves: no logging, a tight outer tolerance.
     fn scratch(&self) -> Instance {
-        let mut equilibrium = self.equilibrium.clone();
-        let mut settings = equilibrium.system().settings;
-        settings.tolerance = TIGHT_TOLERANCE;
-        equilibrium.set_solver_settings(settings);
-        equilibrium.set_element_options(ElementOptions {
-            tolerance: TIGHT_TOLERANCE,
-            ..ElementOptions::default()
-        });
-        Instance {
+        let mut scratch = Instance {
             name: self.name.clone(),
             guid: self.guid.clone(),
             index: self.index.clone(),
@@ -353,7 +344,7 @@ impl Instance {
             options: self.options.clone(),
             variables: self.variables.clone(),
             values: self.values.clone(),
-            equilibrium,
+            equilibrium: self.equilibrium.clone(),
             predictor: self.predictor,
             solution: self.solution.clone(),
             solved: self.solved,
@@ -364,7 +355,9 @@ impl Instance {
             failed: None,
             time: self.time,
             terminated: false,
-            tolerance: Some(TIGHT_TOLERANCE),
-        }
+            tolerance: None,
+        };
+        scratch.set_tolerance(TIGHT_TOLERANCE);
+        scratch
     }
 }

@@ -558,18 +558,11 @@ impl Instance {
         for (element, L) in lengths {
             system.elements[element].properties.L = L;
         }
-        if let Some(tolerance) = self.tolerance {
-            system.settings.tolerance = tolerance;
-        }
         self.equilibrium = Equilibrium::new(system);
-        if let Some(tolerance) = self.tolerance {
-            self.equilibrium
-                .set_element_options(crate::element::ElementOptions {
-                    tolerance,
-                    ..Default::default()
-                });
-        }
         self.equilibrium.set_predictor(self.predictor);
+        if let Some(tolerance) = self.tolerance {
+            self.set_tolerance(tolerance);
+        }
         self.rebuild = false;
         Ok(())
     }
