@@ -1,6 +1,7 @@
 # Sourced by ./run-tests, ./demo and .ci/run (from the repository's root).
 # 1. Makes .venv (git-ignored) with the Python requirements of tests/python (fmpy, numpy, pytest,
-#    matplotlib), tests/other_masters (libcosimpy, fmutool) and the build
+#    matplotlib), tests/other_masters (libcosimpy, fmutool), examples/requirements.txt (the
+#    examples' packages) and the build
 #    (scripts/requirements-build.txt: libclang, ziglang, cargo-zigbuild) if it is missing or the
 #    requirements changed since it was made; sets PY to its python.
 # 2. If the machine has no libclang of its own, points bindgen (fmi-sys's build script) at the
@@ -11,7 +12,7 @@
 venv_dir=.venv
 stamp="$venv_dir/.requirements"
 requirements=(tests/python/requirements.txt tests/other_masters/requirements.txt
-    scripts/requirements-build.txt)
+    examples/requirements.txt scripts/requirements-build.txt)
 if [ ! -x "$venv_dir/bin/python" ] || ! cat "${requirements[@]}" | cmp -s - "$stamp"; then
     echo "setting up $venv_dir (python3 -m venv; pip install -r ${requirements[*]})" >&2
     python3 -m venv "$venv_dir"
