@@ -10,7 +10,8 @@ Variables (SI units):
   loads_lag (Integer): how many communication steps old the pose is that the load inputs were
   computed at. 1 for libcosim's fixed-step (Jacobi) algorithm: the loads read after a step are
   the mooring's at the pose it was given before that step. 0 for a Gauss-Seidel master.
-  drag (Boolean): quadratic surge drag;
+  drag (Boolean): quadratic surge drag; extra_buoyancy [N]: an upward load that carries a taut
+  mooring's vertical pretension (platform_model.Platform), 0 for OC3;
 - inputs: Fx, Fy, Fz [N], Mx, My, Mz [N m]: the mooring load on the platform, moments about the
   displaced reference point (connect msqs's platform.Fx .. platform.Mz); K[i,j]: the msqs
   K_body (connect msqs's K[i,j]; unused with coupling 0);
@@ -38,6 +39,7 @@ class OC3HywindPlatform(Fmi2Slave):
         self.coupling = 1
         self.loads_lag = 1
         self.drag = False
+        self.extra_buoyancy = 0.0
         self.load = np.zeros(6)
         self.k_body = np.zeros((6, 6))
         self.platform = None
@@ -58,6 +60,9 @@ class OC3HywindPlatform(Fmi2Slave):
         self.register_variable(Boolean(
             "drag", causality=Fmi2Causality.parameter, variability=Fmi2Variability.fixed,
             description="quadratic surge drag (Morison, Cd 0.6)"))
+        self.register_variable(Real(
+            "extra_buoyancy", causality=Fmi2Causality.parameter, variability=Fmi2Variability.fixed,
+            description="upward load carrying a taut mooring's vertical pretension [N]"))
         for i, name in enumerate(pm.LOADS):
             unit = "N" if i < 3 else "N.m"
             self.register_variable(Real(
@@ -98,7 +103,7 @@ class OC3HywindPlatform(Fmi2Slave):
         return self.q0 if self.platform is None else self.platform.q
 
     def exit_initialization_mode(self):
-        self.platform = pm.Platform(drag=bool(self.drag))
+        self.platform = pm.Platform(drag=bool(self.drag), extra_buoyancy=float(self.extra_buoyancy))
         self.platform.q = np.array(self.q0, float)
         self.platform.v = np.zeros(6)
 

@@ -97,12 +97,13 @@ def equilibrium(fmu_path, platform=None, tolerance=1e-9):
 
 
 def simulate(fmu_path, q0, h, duration, coupling="stiffness", ordering="gauss-seidel",
-             drag=False, start_values=None, platform=None, divergence=None, unzip_directory=None):
+             drag=False, extra_buoyancy=0.0, start_values=None, platform=None, divergence=None,
+             unzip_directory=None):
     """Free motion from rest at pose q0 for `duration` s at communication step h.
     Returns a dict: t [s], q [n x 6], tensions [n x lines] (fairlead, N), and the times spent
     in the FMU and the platform [s]. divergence: stop when |q - q0| exceeds it (a 6-vector),
     recorded as "diverged"."""
-    platform = platform or pm.Platform(drag=drag)
+    platform = platform or pm.Platform(drag=drag, extra_buoyancy=extra_buoyancy)
     mooring = MooringFMU(fmu_path, start_values=start_values, unzip_directory=unzip_directory)
     steps = int(round(duration / h))
     platform.q = np.array(q0, float)

@@ -38,9 +38,13 @@ def mooring_fmu(deck="oc3", quiet=True):
         TARGET.mkdir(parents=True, exist_ok=True)
         command = ["cargo", "run", "-q", "--release", "-p", "fmu-build", "--", str(path),
                    "--inputs", "pose", "--depth", repr(depth), "--g", "9.80665", "-o", str(output)]
-        result = subprocess.run(command, cwd=REPO, capture_output=quiet, text=True)
+        # scripts/venv.sh first: it points bindgen (fmi-sys's build) at a libclang if needed.
+        shell = "source scripts/venv.sh >/dev/null && " + " ".join(f"'{c}'" for c in command)
+        result = subprocess.run(["bash", "-c", shell], cwd=REPO, capture_output=True, text=True)
         if result.returncode != 0:
             raise RuntimeError(f"{' '.join(command)} failed:\n{result.stderr}")
+        if not quiet:
+            print(result.stderr.strip(), file=sys.stderr)
     return output
 
 

@@ -38,7 +38,7 @@ def _initial_value(simulator, variable, kind, value):
     ET.SubElement(item, f"{{{NS}}}{kind}", value=repr(value) if kind == "Real" else str(value))
 
 
-def write_structure(directory, h, q0, coupling, deck="oc3", drag=False):
+def write_structure(directory, h, q0, coupling, deck="oc3", drag=False, extra_buoyancy=0.0):
     """A copy of OspSystemStructure.xml for one run (step h [s], start pose q0, coupling
     "explicit"/"stiffness", the deck's mooring FMU) in `directory`; returns its path."""
     ET.register_namespace("", NS)
@@ -54,6 +54,7 @@ def write_structure(directory, h, q0, coupling, deck="oc3", drag=False):
                 _initial_value(simulator, f"q0.{axis}", "Real", float(value))
             _initial_value(simulator, "coupling", "Integer", 0 if coupling == "explicit" else 1)
             _initial_value(simulator, "drag", "Boolean", "true" if drag else "false")
+            _initial_value(simulator, "extra_buoyancy", "Real", float(extra_buoyancy))
         else:
             # The mooring starts at the same pose, so its first load is the one at q0.
             for axis, value in zip(pm.POSE, q0):
@@ -65,12 +66,14 @@ def write_structure(directory, h, q0, coupling, deck="oc3", drag=False):
     return path
 
 
-def simulate(q0, h, duration, coupling="stiffness", deck="oc3", drag=False, run_name=None):
+def simulate(q0, h, duration, coupling="stiffness", deck="oc3", drag=False, extra_buoyancy=0.0,
+             run_name=None):
     """The coupled run in libcosim. Returns the same dict as fmpy_master.simulate: t, q [n x 6],
     tensions [n x lines] (fairlead, N), fmu/platform/wall seconds, diverged, solver_failed."""
     log_output_level(CosimLogLevel.WARNING)
     run_name = run_name or f"{deck}_{coupling}_h{h:g}"
-    structure = write_structure(fmus.TARGET / "runs" / run_name, h, q0, coupling, deck, drag)
+    structure = write_structure(fmus.TARGET / "runs" / run_name, h, q0, coupling, deck, drag,
+                                extra_buoyancy)
     execution = CosimExecution.from_osp_config_file(str(structure))
     index = {info.name.decode(): info.index for info in execution.slave_infos()}
     refs = {name: {v.name.decode(): v.reference for v in execution.slave_variables(i)}

@@ -123,17 +123,23 @@ def stiffness_in_q(k_body, q):
     return np.asarray(k_body) @ jacobian
 
 
+PADE6 = (1.0, 1.0 / 2, 5.0 / 44, 1.0 / 66, 1.0 / 792, 1.0 / 15840, 1.0 / 665280)
+
+
 def expm(a):
-    """Matrix exponential: scaling and squaring, a degree-12 Taylor polynomial (Horner) on the
-    matrix scaled to 1-norm <= 1/4 (truncation error below 0.25^13/13! = 2.4e-18: double
-    precision)."""
+    """Matrix exponential: scaling and squaring with the [6/6] Pade approximant (Higham 2005:
+    for a 1-norm <= 0.78 its backward error is below double precision's unit roundoff)."""
     norm = np.abs(a).sum(axis=0).max()
-    squarings = max(0, int(math.ceil(math.log2(norm / 0.25)))) if norm > 0.25 else 0
+    squarings = max(0, int(math.ceil(math.log2(norm / 0.78)))) if norm > 0.78 else 0
     x = a / 2.0**squarings
+    b = PADE6
     identity = np.eye(a.shape[0])
-    result = identity
-    for k in range(12, 0, -1):
-        result = identity + (x @ result) / k
+    x2 = x @ x
+    x4 = x2 @ x2
+    x6 = x2 @ x4
+    u = x @ (b[5] * x4 + b[3] * x2 + b[1] * identity)
+    v = b[6] * x6 + b[4] * x4 + b[2] * x2 + b[0] * identity
+    result = np.linalg.solve(v - u, v + u)
     for _ in range(squarings):
         result = result @ result
     return result
@@ -142,12 +148,15 @@ def expm(a):
 class Platform:
     """The platform's matrices and state; step() advances it by one communication step."""
 
-    def __init__(self, drag=False, mass=None, damping=None, restoring=None):
+    def __init__(self, drag=False, extra_buoyancy=0.0, mass=None, damping=None, restoring=None):
         self.mass = (M_RB + A_INF) if mass is None else np.asarray(mass, float)
         self.damping = B_LIN.copy() if damping is None else np.asarray(damping, float)
         self.restoring = (C_HST + C_GRAV + C_ADD) if restoring is None else np.asarray(restoring, float)
         self.drag = drag
-        self.f0 = static_load()
+        # extra_buoyancy [N]: an upward load added to F_0, as if the hull displaced that much
+        # more water with its mass unchanged: what a taut mooring's vertical pretension needs
+        # (OC3's own margin is 6 kN). 0 for OC3's catenary mooring.
+        self.f0 = static_load() + np.array([0.0, 0.0, extra_buoyancy, 0.0, 0.0, 0.0])
         self.mass_inverse = np.linalg.inv(self.mass)
         self.q = np.zeros(6)
         self.v = np.zeros(6)
@@ -234,3 +243,16 @@ def zero_crossing_frequency(times, signal, centre):
     if len(crossings) < 2:
         return float("nan"), crossings
     return (len(crossings) - 1) / (crossings[-1] - crossings[0]), crossings
+
+
+def first_periods_frequency(times, signal, centre, periods=2):
+    """Frequency [Hz] of the first `periods` whole periods of a decay released from an offset:
+    the time of 2 * periods half-periods between the first and the (2 periods + 1)-th crossing
+    of the centre, either direction (interpolated linearly). NaN if the record is too short."""
+    times = np.asarray(times, float)
+    x = np.asarray(signal, float) - centre
+    index = np.nonzero(np.sign(x[:-1]) * np.sign(x[1:]) < 0)[0]
+    crossings = times[index] - x[index] * (times[index + 1] - times[index]) / (x[index + 1] - x[index])
+    if len(crossings) < 2 * periods + 1:
+        return float("nan")
+    return periods / (crossings[2 * periods] - crossings[0])
