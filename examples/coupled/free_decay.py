@@ -15,7 +15,7 @@ Without --json: a table, and plots under target/coupled/ (decays and fairlead te
 frequency against amplitude). With --json the last line of stdout is one JSON object:
 frequencies_hz and eigen_hz (surge, heave, pitch, yaw), eigen_damped_hz, published_hz,
 step_s, coupling, ordering, master, decays (per DOF: offset, duration, periods, time split),
-large_amplitude, run_seconds. --quick: shorter records (still 4+ periods each) and 2 amplitudes.
+large_amplitude, run_seconds. --quick: shorter records (2 to 3 whole periods each) and the 30 m amplitude only.
 """
 
 import argparse
@@ -35,14 +35,14 @@ import platform_model as pm  # noqa: E402
 import study  # noqa: E402
 
 # DOF -> (index, offset from q_eq [m or rad], duration [s] full, duration --quick)
-DECAYS = {
-    "surge": (0, 1.0, 1000.0, 520.0),
-    "heave": (2, 0.5, 320.0, 160.0),
-    "pitch": (4, math.radians(1.0), 320.0, 160.0),
-    "yaw": (5, math.radians(2.0), 100.0, 50.0),
+DECAYS = {  # --quick: 2 whole periods after the first up-crossing (3/4 of a period in)
+    "surge": (0, 1.0, 1000.0, 400.0),
+    "heave": (2, 0.5, 320.0, 120.0),
+    "pitch": (4, math.radians(1.0), 320.0, 120.0),
+    "yaw": (5, math.radians(2.0), 100.0, 30.0),
 }
 AMPLITUDES = (5.0, 15.0, 30.0)  # m, large-amplitude surge decay
-AMPLITUDES_QUICK = (5.0, 30.0)
+AMPLITUDES_QUICK = (30.0,)
 
 
 def decay_frequency(result, index, centre):

@@ -9,6 +9,16 @@ import fmus
 import platform_model as pm
 
 
+def divergence_bound(offset, factor=50.0):
+    """|q - q0| beyond which a run counts as diverged: factor x the offset of each DOF, and for
+    DOFs without one, factor x the largest offset of its kind (translations, rotations)."""
+    offset = np.abs(np.asarray(offset, float))
+    bound = offset.copy()
+    bound[:3][bound[:3] == 0] = offset[:3].max()
+    bound[3:][bound[3:] == 0] = offset[3:].max()
+    return factor * bound
+
+
 class System:
     """A deck's mooring FMU with the OC3 platform: static equilibrium q_eq, K_body there, and the
     linear eigen-analysis about it (undamped: K v = w^2 M v as platforms.md; damped: with B)."""
@@ -37,8 +47,15 @@ class System:
             import libcosim_master  # libcosimpy only when asked for
 
             assert ordering == "jacobi", "libcosim's fixed-step algorithm is Jacobi"
-            return libcosim_master.simulate(q0, h, duration, coupling=coupling, deck=self.deck,
-                                            drag=drag, extra_buoyancy=self.extra_buoyancy)
+            result = libcosim_master.simulate(q0, h, duration, coupling=coupling, deck=self.deck,
+                                              drag=drag, extra_buoyancy=self.extra_buoyancy)
+            if divergence is not None:
+                # libcosim runs to the end: flag the same divergence fmpy_master stops at
+                beyond = np.nonzero(np.any(~(np.abs(result["q"] - q0) <= divergence), axis=1))[0]
+                if len(beyond):
+                    result["diverged"] = True
+                    result["t_diverged"] = float(result["t"][beyond[0]])
+            return result
         return fmpy_master.simulate(self.fmu, q0, h, duration, coupling=coupling,
                                     ordering=ordering, drag=drag,
                                     extra_buoyancy=self.extra_buoyancy, divergence=divergence)
