@@ -487,10 +487,11 @@ def _rss():
             return int(f.read().split()[1]) * os.sysconf("SC_PAGE_SIZE")
 
 
-def run_chunk(fmu, chunk: Chunk, settings: Settings) -> ChunkResult:
+def run_chunk(chunk: Chunk, fmu, settings: Settings) -> ChunkResult:
     """Runs one chunk on this thread's kept instance (the function the workers execute).
     ``fmu``: an FmuBlob or a path. Never raises for a failed case."""
     t0 = time.perf_counter()
+    cpu0 = time.thread_time()
     n = len(chunk)
     m = len(settings.outputs)
     values = np.full((n, m), np.nan)
@@ -533,6 +534,7 @@ def run_chunk(fmu, chunk: Chunk, settings: Settings) -> ChunkResult:
         "pid": os.getpid(),
         "rss": _rss(),
         "seconds": time.perf_counter() - t0,
+        "cpu_seconds": time.thread_time() - cpu0,  # this thread's CPU: without other load
         "cases": n,
         **(k.counters if k is not None else {}),
     }
@@ -673,7 +675,7 @@ def run(sweep: Sweep, fmu, workers=0, scheduler=None, client=None, progress=None
         if client is None and not scheduler and workers == 0:
             t0 = time.perf_counter()
             for chunk in chunks:
-                _collect(results, run_chunk(str(info.path), chunk, settings), bar)
+                _collect(results, run_chunk(chunk, str(info.path), settings), bar)
             results.seconds = time.perf_counter() - t0
         elif client is not None:
             results.scheduler = f"{client.scheduler.address} (given client)"
@@ -697,6 +699,10 @@ def _progress(total, progress):
                 disable=None if progress is None else not progress, leave=False)
 
 
+def _no_work():
+    return {"chunks": 0, "cases": 0, "seconds": 0.0, "cpu_seconds": 0.0}
+
+
 def _collect(results: Results, r: ChunkResult, bar):
     s = slice(r.start, r.start + len(r.ok))
     results.values[s] = r.values
@@ -705,10 +711,11 @@ def _collect(results: Results, r: ChunkResult, bar):
     results.iterations[s] = r.iterations
     results.reason[s] = r.reason
     key = f"{r.worker['host']}:{r.worker['pid']}"
-    w = results.workers.setdefault(key, {"chunks": 0, "cases": 0, "seconds": 0.0})
+    w = results.workers.setdefault(key, _no_work())
     w["chunks"] += 1
     w["cases"] += r.worker["cases"]
     w["seconds"] += r.worker["seconds"]
+    w["cpu_seconds"] += r.worker["cpu_seconds"]
     w["rss_after"] = max(w.get("rss_after", 0), r.worker["rss"])
     for name in ("instantiations", "initializations", "restores"):
         if name in r.worker:
@@ -725,12 +732,12 @@ def _run_distributed(client, info, chunks, settings, results, bar):
     blob = FmuBlob(info.sha256, info.path.name, info.path.read_bytes())
     [blob_future] = client.scatter([blob], broadcast=True, hash=False)
     token = uuid.uuid4().hex[:12]
-    futures = {}
-    for chunk in chunks:
-        f = client.submit(run_chunk, blob_future, chunk, settings, pure=False,
-                          key=f"msqs-chunk-{token}-{chunk.number}")
-        futures[f.key] = (f, chunk)
-    for f in as_completed([f for f, _ in futures.values()]):
+    # one message for all the tasks (client.map), named so that a shared cluster's dashboard
+    # tells sweeps apart
+    submitted = client.map(run_chunk, chunks, fmu=blob_future, settings=settings, pure=False,
+                           key=[f"msqs-chunk-{token}-{chunk.number}" for chunk in chunks])
+    futures = {f.key: (f, chunk) for f, chunk in zip(submitted, chunks)}
+    for f in as_completed(submitted):
         chunk = futures[f.key][1]
         try:
             r = f.result()
@@ -745,7 +752,9 @@ def _run_distributed(client, info, chunks, settings, results, bar):
         f.release()
     results.seconds = time.perf_counter() - t0
     for host, pid, rss in before.values():
-        results.workers.setdefault(f"{host}:{pid}", {"chunks": 0, "cases": 0})["rss_before"] = rss
+        w = results.workers.setdefault(f"{host}:{pid}", _no_work())
+        w["rss_before"] = rss
+        w.setdefault("rss_after", rss)
 
 
 # ---------------------------------------------------------------------------------------------
