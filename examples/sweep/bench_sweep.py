@@ -168,6 +168,8 @@ def main(argv=None):
       "output's largest value).")
     w("")
     rate_sim = 1.0 / sim_s
+    task_wall = statistics.median(warm_s) * 2 / warm[0].chunks  # 2 workers in parallel
+    task_cpu = n * c / warm[0].chunks
     rate_serial = n / statistics.median(serial_s)
     rate_warm = n / statistics.median(warm_s)
     rate_first = n / first.seconds
@@ -192,9 +194,12 @@ def main(argv=None):
     w("")
     w(f"The kept instance is **{rate_serial / rate_sim:,.0f} times** faster than simulate_fmu per "
       f"case. Two workers on this {ms.default_workers()}-core machine reach "
-      f"{rate_warm / rate_serial:.2f} times the serial rate: the two worker processes share the "
-      "cores with the scheduler, the client and whatever else runs (the CPU per case on a "
-      "worker is about the serial one: the work is the same, the wall time is not).")
+      f"{rate_warm / rate_serial:.2f} times the serial rate: the sweep is {warm[0].chunks} "
+      f"tasks of up to {warm[0].chunk_size} cases, each of which took a worker "
+      f"{task_wall * 1e3:.1f} ms on average for {task_cpu * 1e3:.1f} ms of cases' CPU. The rest "
+      "is Dask's overhead per task (sending the task, the thread hand-off, returning the "
+      "result), paid here with the scheduler, the client and both workers on 2 cores shared "
+      "with other work; the CPU per case on a worker is about the serial one.")
     w("")
     w("**Chunk size** (cases per task) on the 2-worker LocalCluster (best of "
       f"{1 if args.quick else 3}):")

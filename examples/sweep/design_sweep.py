@@ -291,8 +291,8 @@ def main(argv=None):
           f"{results.failed} failed, {int((~feasible).sum())} infeasible "
           f"(limit {limit / 1e3:.1f} kN: {limit_source})")
     print(f"  {results.scheduler}, {results.chunks} chunks of <= {results.chunk_size}: "
-          f"{results.seconds:.3f} s ({n / results.seconds:,.0f} cases/s; "
-          f"{wall:.1f} s with the cluster's start)")
+          f"{results.seconds:.3f} s ({n / results.seconds:,.0f} cases/s" +
+          (")" if results.scheduler == "serial" else f"; {wall:.1f} s with the cluster's start)"))
     for i, why, reason in results.failures()[:5]:
         print(f"  failed: L {parameters[i, 0]:g} m, offset {inputs[i, 0]:g}, {inputs[i, 1]:g} m: "
               f"{why}: {reason}")

@@ -274,8 +274,8 @@ def main(argv=None):
           f"{len(headings)} headings x {len(offsets)} offsets = {n} cases, "
           f"{results.failed} failed")
     print(f"  {results.scheduler}, {results.chunks} chunks of <= {results.chunk_size}: "
-          f"{results.seconds:.3f} s ({n / results.seconds:,.0f} cases/s; "
-          f"{wall:.1f} s with the cluster's start)")
+          f"{results.seconds:.3f} s ({n / results.seconds:,.0f} cases/s" +
+          (")" if results.scheduler == "serial" else f"; {wall:.1f} s with the cluster's start)"))
     for i, why, reason in results.failures()[:5]:
         print(f"  failed: heading {headings[i // len(offsets)]:g} deg, offset "
               f"{offsets[i % len(offsets)]:g} m: {why}: {reason}")

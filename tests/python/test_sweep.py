@@ -66,8 +66,9 @@ def watch_circles(oc3_fmu, cluster, tmp_path_factory):
     import xarray as xr
 
     runs = {}
-    for name, options in [("serial", ["--workers", "0"]), ("local2", ["--workers", "2"]),
-                          ("scheduler", ["--scheduler", cluster.scheduler.address])]:
+    for name, options in [("serial", ["--workers", "0"]),  # (plotting takes seconds: once)
+                          ("local2", ["--workers", "2", "--no-plot"]),
+                          ("scheduler", ["--scheduler", cluster.scheduler.address, "--no-plot"])]:
         out = tmp_path_factory.mktemp(f"watch_{name}")
         done = run_script("watch_circle.py", "--quick", "--json", "--no-progress",
                           "--fmu", oc3_fmu, "--out", out, *options)
