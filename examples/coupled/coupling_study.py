@@ -47,12 +47,15 @@ SCHEMES = (("explicit", "gauss-seidel"), ("stiffness", "gauss-seidel"),
 
 
 def relative_error(result, reference, h, offset):
-    """max over the run's samples and DOFs of |q - q_ref| / offset (DOFs with an offset)."""
+    """max over the run's samples and DOFs of |q - q_ref| / offset (DOFs with an offset), and
+    the DOF where it is."""
     stride = int(round(h / H_REFERENCE))
     n = min(len(result["q"]), (len(reference["q"]) - 1) // stride + 1)
     q_ref = reference["q"][::stride][:n]
-    dofs = offset > 0
-    return float(np.max(np.abs(result["q"][:n, dofs] - q_ref[:, dofs]) / offset[dofs]))
+    dofs = np.nonzero(offset > 0)[0]
+    errors = np.max(np.abs(result["q"][:n, dofs] - q_ref[:, dofs]), axis=0) / offset[dofs]
+    worst = int(np.argmax(errors))
+    return float(errors[worst]), pm.DOF[dofs[worst]]
 
 
 def step_study(system, steps, master="fmpy"):
@@ -65,9 +68,10 @@ def step_study(system, steps, master="fmpy"):
         for coupling, ordering in SCHEMES:
             result = system.run("fmpy", q0, h, duration, coupling, ordering,
                                 divergence=study.divergence_bound(offset))
-            error = math.inf if result["diverged"] else relative_error(result, reference, h, offset)
+            error, dof = ((math.inf, None) if result["diverged"] else
+                          relative_error(result, reference, h, offset))
             rows.append({"deck": system.deck, "h_s": h, "coupling": coupling, "ordering": ordering,
-                         "error": error, "diverged": result["diverged"],
+                         "error": error, "worst_dof": dof, "diverged": result["diverged"],
                          "steps": result["steps"], "spectral_radius":
                              system.amplification(h, coupling, ordering)[1]})
     return rows
@@ -198,8 +202,8 @@ def main(argv=None):
                 for h in sorted({r["h_s"] for r in rows if r["deck"] == deck}):
                     cells = {(r["coupling"], r["ordering"]): r for r in rows
                              if r["deck"] == deck and r["h_s"] == h}
-                    text = ["diverged" if cells[s]["diverged"] else f"{cells[s]['error']:.2e}"
-                            for s in SCHEMES]
+                    text = ["diverged" if cells[s]["diverged"] else
+                            f"{cells[s]['error']:.2e} ({cells[s]['worst_dof']})" for s in SCHEMES]
                     print(f"| {deck} | {h:g} | " + " | ".join(text) +
                           f" | {cells[SCHEMES[0]]['spectral_radius']:.6f} | "
                           f"{cells[SCHEMES[2]]['spectral_radius']:.6f} |")
@@ -248,4 +252,7 @@ def main(argv=None):
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    status = main()
+    if "libcosim_master" in sys.modules:
+        sys.modules["libcosim_master"].exit_now(status)  # see its docstring
+    sys.exit(status)

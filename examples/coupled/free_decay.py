@@ -97,6 +97,7 @@ def main(argv=None):
         large_records[amplitude] = result
         large.append({"amplitude_m": amplitude,
                       "frequency_hz": first_periods_frequency(result, 0, q_eq[0]),
+                      "eigen_at_offset_hz": system.surge_eigen_at(q0),
                       "periods": 2, "solver_failed": result["solver_failed"]})
     run_seconds = time.perf_counter() - started
 
@@ -136,11 +137,13 @@ def main(argv=None):
               f"{100 * (f / system.damped_hz[k] - 1):+.3f} % | {decays[k]['periods']} |")
     print()
     print("large-amplitude surge decay (first two periods):")
-    print("| amplitude [m] | frequency [Hz] | vs small-amplitude eigen |")
-    print("|---|---|---|")
+    print("| amplitude [m] | time domain [Hz] | vs eigen at rest | eigen with K_body at the "
+          "released offset [Hz] |")
+    print("|---|---|---|---|")
     for row in large:
         print(f"| {row['amplitude_m']:g} | {row['frequency_hz']:.5f} | "
-              f"{100 * (row['frequency_hz'] / system.damped_hz['surge'] - 1):+.2f} % |")
+              f"{100 * (row['frequency_hz'] / system.damped_hz['surge'] - 1):+.2f} % | "
+              f"{row['eigen_at_offset_hz']:.5f} |")
     fmu_s = sum(d["fmu_seconds"] for d in decays.values())
     platform_s = sum(d["platform_seconds"] for d in decays.values())
     print(f"\ndecays: {report['steps']} steps, FMU {fmu_s:.2f} s, platform {platform_s:.2f} s; "
@@ -193,6 +196,9 @@ def write_plots(records, large_records, q_eq, system, args):
     axes[1].plot(amplitudes, frequencies, "o-", label="time domain (first two periods)")
     axes[1].axhline(system.damped_hz["surge"], color="k", ls="--",
                     label="linear eigen-analysis, K_body at rest")
+    axes[1].plot(amplitudes, [system.surge_eigen_at(q_eq + np.array([a, 0, 0, 0, 0, 0]))
+                              for a in amplitudes], "s:", color="0.5",
+                 label="eigen-analysis, K_body at the released offset")
     axes[1].axhline(pm.PUBLISHED_HZ["surge"], color="g", ls=":", label="published (0.0080 Hz)")
     axes[1].set_xlabel("initial surge amplitude [m]")
     axes[1].set_ylabel("surge frequency [Hz]")
@@ -212,4 +218,7 @@ def decays_label(result, index, q_eq):
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    status = main()
+    if "libcosim_master" in sys.modules:
+        sys.modules["libcosim_master"].exit_now(status)  # see its docstring
+    sys.exit(status)

@@ -117,3 +117,51 @@ def simulate(q0, h, duration, coupling="stiffness", deck="oc3", drag=False, extr
             "platform_seconds": platform_seconds, "fmu_seconds": wall - platform_seconds,
             "diverged": diverged, "solver_failed": not ok, "steps": len(t) - 1,
             "state": CosimExecutionState(status.state).name, "structure": str(structure)}
+
+
+def exit_now(status=0):
+    """Leave the process without the interpreter's and the libraries' teardown.
+
+    A process that ran libcosim executions with the PythonFMU platform sometimes aborts after
+    its last line, at exit ("corrupted double-linked list", SIGABRT, exit 134; seen in about
+    half the runs of free_decay.py --master libcosim with some PYTHONHASHSEED values, never
+    under gdb, never before the output is complete). The scripts that use libcosim therefore
+    flush and _exit once their output is written, so that their exit code is theirs."""
+    import os
+    import sys
+
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(status)
+
+
+def main(argv=None):
+    """One run, as JSON on stdout (for tests and scripts that keep libcosim in its own process):
+    python examples/coupled/libcosim_master.py --deck oc3 --step 0.5 --duration 60
+           --coupling stiffness --offset 2,0,0.5,0,0.01745,0.0349 [--from-equilibrium]"""
+    import argparse
+    import json
+    import sys
+
+    parser = argparse.ArgumentParser(description="one libcosim run of the coupled example")
+    parser.add_argument("--deck", choices=sorted(fmus.DECKS), default="oc3")
+    parser.add_argument("--step", type=float, required=True, help="communication step [s]")
+    parser.add_argument("--duration", type=float, required=True, help="simulated time [s]")
+    parser.add_argument("--coupling", choices=("explicit", "stiffness"), default="stiffness")
+    parser.add_argument("--offset", default="0,0,0,0,0,0",
+                        help="surge,sway,heave [m],roll,pitch,yaw [rad] from the static equilibrium")
+    args = parser.parse_args(argv)
+    import study
+
+    system = study.System(args.deck)
+    offset = np.array([float(v) for v in args.offset.split(",")])
+    result = system.run("libcosim", system.q_eq + offset, args.step, args.duration, args.coupling,
+                        "jacobi", divergence=study.divergence_bound(offset))
+    out = {k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in result.items()}
+    out["q_eq"] = system.q_eq.tolist()
+    print(json.dumps(out))
+    return 0
+
+
+if __name__ == "__main__":
+    exit_now(main())

@@ -41,6 +41,15 @@ class System:
         self.undamped_hz, self.damped_hz = pm.eigen_analysis(
             self.platform.mass, self.platform.damping, self.stiffness)
 
+    def surge_eigen_at(self, q):
+        """The damped surge frequency [Hz] of the linear model with K_body at pose q."""
+        mooring = fmpy_master.MooringFMU(self.fmu, instance_name="k_at_offset", tensions=False)
+        _, k_body, _, ok = mooring.evaluate(q)
+        mooring.close()
+        assert ok
+        stiffness = self.platform.restoring + pm.stiffness_in_q(k_body, q)
+        return pm.eigen_analysis(self.platform.mass, self.platform.damping, stiffness)[1]["surge"]
+
     def run(self, master, q0, h, duration, coupling="stiffness", ordering="gauss-seidel",
             drag=False, divergence=None):
         if master == "libcosim":

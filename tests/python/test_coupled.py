@@ -76,6 +76,19 @@ def test_eigen_analysis_with_msqs_k_matches_platforms_md(oc3):
         assert math.isclose(oc3.k_body[i, j], value, rel_tol=1e-3), (i, j, oc3.k_body[i, j])
 
 
+def libcosim_run(deck, h, duration, coupling, offset):
+    """One libcosim run in its own process (libcosim_master.py: see exit_now there for why)."""
+    command = [sys.executable, str(EXAMPLE / "libcosim_master.py"), "--deck", deck, "--step",
+               repr(h), "--duration", repr(duration), "--coupling", coupling,
+               "--offset", ",".join(repr(float(v)) for v in offset)]
+    result = subprocess.run(command, cwd=REPO, capture_output=True, text=True, timeout=600)
+    assert result.returncode == 0, result.stderr[-3000:]
+    out = json.loads(result.stdout.strip().splitlines()[-1])
+    for key in ("t", "q", "tensions"):
+        out[key] = np.array(out[key])
+    return out
+
+
 def run_free_decay(master):
     command = [sys.executable, str(EXAMPLE / "free_decay.py"), "--master", master, "--quick", "--json"]
     result = subprocess.run(command, cwd=REPO, capture_output=True, text=True, timeout=600)
@@ -105,9 +118,9 @@ def test_free_decay_frequencies(master):
 
 @pytest.mark.parametrize("coupling", ["stiffness", "explicit"])
 def test_fmpy_jacobi_loop_equals_libcosim(oc3, coupling):
-    q0 = oc3.q_eq + np.array([2.0, 0.0, 0.5, 0.0, math.radians(1.0), math.radians(2.0)])
-    a = oc3.run("fmpy", q0, 0.5, 60.0, coupling, "jacobi")
-    b = oc3.run("libcosim", q0, 0.5, 60.0, coupling, "jacobi")
+    offset = np.array([2.0, 0.0, 0.5, 0.0, math.radians(1.0), math.radians(2.0)])
+    a = oc3.run("fmpy", oc3.q_eq + offset, 0.5, 60.0, coupling, "jacobi")
+    b = libcosim_run("oc3", 0.5, 60.0, coupling, offset)
     assert a["steps"] == b["steps"] == 120
     np.testing.assert_allclose(b["t"], a["t"], rtol=0, atol=1e-9)
     np.testing.assert_allclose(b["q"], a["q"], rtol=1e-9, atol=1e-12)
@@ -161,8 +174,12 @@ def test_taut_mooring_jacobi(taut, master):
     q0 = taut.q_eq + TAUT_OFFSET
     bound = study.divergence_bound(TAUT_OFFSET)
     reference = taut.run("fmpy", q0, 0.05, duration, "stiffness", "gauss-seidel")
-    explicit = taut.run(master, q0, h, duration, "explicit", "jacobi", divergence=bound)
-    stiffness = taut.run(master, q0, h, duration, "stiffness", "jacobi", divergence=bound)
+    if master == "libcosim":
+        explicit = libcosim_run("taut", h, duration, "explicit", TAUT_OFFSET)
+        stiffness = libcosim_run("taut", h, duration, "stiffness", TAUT_OFFSET)
+    else:
+        explicit = taut.run(master, q0, h, duration, "explicit", "jacobi", divergence=bound)
+        stiffness = taut.run(master, q0, h, duration, "stiffness", "jacobi", divergence=bound)
     assert explicit["diverged"]
     assert not stiffness["diverged"] and not stiffness["solver_failed"]
     assert relative_error(stiffness, reference, h, 0.05, TAUT_OFFSET) < 0.10
