@@ -104,13 +104,8 @@ def main(argv=None):
     log(f"simulate_fmu: {sim_s * 1e3:.1f} ms per case (largest difference {sim_diff:.1e})")
 
     # 3. a 2-worker LocalCluster
-    import logging
-
-    from dask.distributed import Client, LocalCluster
-
     t0 = time.perf_counter()
-    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None,
-                      silence_logs=logging.ERROR) as cluster, Client(cluster) as client:
+    with ms.client_for(2) as (client, _):
         client.wait_for_workers(2)
         cluster_start = time.perf_counter() - t0
         first = ms.run(sweep, info, client=client, progress=False)

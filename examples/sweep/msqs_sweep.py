@@ -640,6 +640,7 @@ def client_for(workers, scheduler=None):
     a new LocalCluster of ``workers`` single-threaded worker processes (no dashboard)."""
     import logging
 
+    import dask
     from dask.distributed import Client, LocalCluster
 
     if scheduler:
@@ -648,8 +649,12 @@ def client_for(workers, scheduler=None):
             client.upload_file(__file__)
             yield client, f"{scheduler} ({len(client.scheduler_info()['workers'])} workers)"
         return
-    with LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                      dashboard_address=None, silence_logs=logging.ERROR) as cluster, \
+    # No dashboard, so no use for the workers' statistical profiler: its thread samples the
+    # stacks every 10 ms and competes for the GIL, which the kept instance's ctypes calls hand
+    # over at every fmi2 call (measured: a chunk's wall time 20-30 % lower without it).
+    with dask.config.set({"distributed.worker.profile.enabled": False}), \
+            LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                         dashboard_address=None, silence_logs=logging.ERROR) as cluster, \
             Client(cluster) as client:
         yield client, f"LocalCluster({workers} workers)"
 

@@ -14,7 +14,6 @@ One LocalCluster of 2 worker processes serves the module (the --scheduler run an
 tests); the scripts' own --workers 2 run starts another, as a user's would.
 """
 import json
-import logging
 import subprocess
 import sys
 
@@ -52,11 +51,9 @@ def oc3_fmu(fmus):
 
 @pytest.fixture(scope="module")
 def cluster():
-    """A LocalCluster of 2 single-threaded worker processes (the machine has 2 cores)."""
-    from dask.distributed import Client, LocalCluster
-
-    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                      dashboard_address=None, silence_logs=logging.ERROR) as c, Client(c) as client:
+    """A LocalCluster of 2 single-threaded worker processes (the machine has 2 cores), as
+    --workers 2 makes it."""
+    with ms.client_for(2) as (client, _):
         yield client
 
 
