@@ -46,10 +46,10 @@ SCHEMES = (("explicit", "gauss-seidel"), ("stiffness", "gauss-seidel"),
            ("explicit", "jacobi"), ("stiffness", "jacobi"))
 
 
-def relative_error(result, reference, h, offset):
+def relative_error(result, reference, h, offset, h_reference=H_REFERENCE):
     """max over the run's samples and DOFs of |q - q_ref| / offset (DOFs with an offset), and
     the DOF where it is."""
-    stride = int(round(h / H_REFERENCE))
+    stride = int(round(h / h_reference))
     n = min(len(result["q"]), (len(reference["q"]) - 1) // stride + 1)
     q_ref = reference["q"][::stride][:n]
     dofs = np.nonzero(offset > 0)[0]
@@ -58,22 +58,25 @@ def relative_error(result, reference, h, offset):
     return float(errors[worst]), pm.DOF[dofs[worst]]
 
 
-def step_study(system, steps, master="fmpy"):
+def step_study(system, steps, master="fmpy", h_reference=H_REFERENCE):
+    """Errors against a stiffness Gauss-Seidel reference at h_reference (fmpy). master "fmpy":
+    all four schemes; "libcosim": its two (Jacobi), run in libcosim."""
     offset = OFFSETS[system.deck]
     q0 = system.q_eq + offset
     duration = DURATION[system.deck]
-    reference = system.run("fmpy", q0, H_REFERENCE, duration, "stiffness", "gauss-seidel")
+    reference = system.run("fmpy", q0, h_reference, duration, "stiffness", "gauss-seidel")
+    schemes = SCHEMES if master == "fmpy" else [s for s in SCHEMES if s[1] == "jacobi"]
     rows = []
     for h in steps:
-        for coupling, ordering in SCHEMES:
-            result = system.run("fmpy", q0, h, duration, coupling, ordering,
+        for coupling, ordering in schemes:
+            result = system.run(master, q0, h, duration, coupling, ordering,
                                 divergence=study.divergence_bound(offset))
             error, dof = ((math.inf, None) if result["diverged"] else
-                          relative_error(result, reference, h, offset))
-            rows.append({"deck": system.deck, "h_s": h, "coupling": coupling, "ordering": ordering,
-                         "error": error, "worst_dof": dof, "diverged": result["diverged"],
-                         "steps": result["steps"], "spectral_radius":
-                             system.amplification(h, coupling, ordering)[1]})
+                          relative_error(result, reference, h, offset, h_reference))
+            rows.append({"deck": system.deck, "master": master, "h_s": h, "coupling": coupling,
+                         "ordering": ordering, "error": error, "worst_dof": dof,
+                         "diverged": result["diverged"], "steps": result["steps"],
+                         "spectral_radius": system.amplification(h, coupling, ordering)[1]})
     return rows
 
 
@@ -132,7 +135,37 @@ def speed_study(quick):
     return rows
 
 
-def plot_errors(rows):
+def call_costs(steps=5000):
+    """Per step [us]: fmpy's fmi2SetReal of the pose, fmi2DoStep (the warm solve after a small
+    move), fmi2GetReal of the load + K + tensions (K is computed on its first read after a
+    step), and of the load alone, on OC3."""
+    import fmpy_master
+
+    mooring = fmpy_master.MooringFMU(fmus.mooring_fmu("oc3"), instance_name="costs")
+    fmu = mooring.fmu
+    names = ("fmi2SetReal pose (6)", "fmi2DoStep", "fmi2GetReal load + K + T_fair (45)",
+             "fmi2GetReal load only (6)")
+    totals = dict.fromkeys(names, 0.0)
+    for k in range(2 * steps):
+        pose = [0.5 * math.sin(0.01 * k), 0.0, 0.0, 0.0, 0.0, 0.0]
+        t0 = time.perf_counter()
+        fmu.setReal(mooring.pose_refs, pose)
+        t1 = time.perf_counter()
+        fmu.doStep(currentCommunicationPoint=k * 0.1, communicationStepSize=0.1)
+        t2 = time.perf_counter()
+        if k < steps:
+            fmu.getReal(mooring.load_refs + mooring.k_refs + mooring.tension_refs)
+            totals[names[2]] += time.perf_counter() - t2
+            totals[names[0]] += t1 - t0
+            totals[names[1]] += t2 - t1
+        else:
+            fmu.getReal(mooring.load_refs)
+            totals[names[3]] += time.perf_counter() - t2
+    mooring.close()
+    return {name: 1e6 * value / steps for name, value in totals.items()}
+
+
+def plot_errors(rows, path=None):
     import matplotlib
 
     matplotlib.use("Agg")
@@ -144,6 +177,8 @@ def plot_errors(rows):
         for coupling, ordering in SCHEMES:
             points = [r for r in rows if r["deck"] == deck and r["coupling"] == coupling
                       and r["ordering"] == ordering]
+            if not points:
+                continue
             hs = [r["h_s"] for r in points]
             errors = [min(r["error"], 1e3) for r in points]
             style = "-" if coupling == "stiffness" else "--"
@@ -158,7 +193,7 @@ def plot_errors(rows):
         ax.legend(fontsize=7)
     fig.tight_layout()
     fmus.TARGET.mkdir(parents=True, exist_ok=True)
-    path = fmus.TARGET / "error_vs_step.png"
+    path = path or fmus.TARGET / "error_vs_step.png"
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
@@ -237,12 +272,16 @@ def main(argv=None):
     if args.only in (None, "speed"):
         rows = speed_study(args.quick)
         report["speed"] = rows
+        report["fmpy_call_us"] = call_costs()
         if not args.json:
             print("| master | simulated | steps | wall [s] | FMU [s] | platform [s] |")
             print("|---|---|---|---|---|---|")
             for r in rows:
                 print(f"| {r['master']} ({r['ordering']}) | {r['simulated_s']:.0f} s | {r['steps']} | "
                       f"{r['loop_s']:.1f} | {r['fmu_s']:.1f} | {r['platform_s']:.1f} |")
+            print("\nfmpy's calls to the msqs FMU, per step (OC3, 5000 steps each):")
+            for name, value in report["fmpy_call_us"].items():
+                print(f"  {name}: {value:.1f} us")
     report["run_seconds"] = time.perf_counter() - started
     if args.json:
         print(json.dumps(finite(report)))

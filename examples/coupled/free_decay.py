@@ -11,8 +11,9 @@
 3. Large-amplitude surge decays (5, 15, 30 m): the frequency of the first two periods against
    the amplitude, which a constant K cannot show.
 
-Without --json: a table, and plots under target/coupled/ (decays and fairlead tensions,
-frequency against amplitude). With --json the last line of stdout is one JSON object:
+Without --json: tables, and plots under target/coupled/ (decays and fairlead tensions,
+frequency against amplitude, and the error against communication step of explicit and
+stiffness coupling in this master: coupling_study.step_study on OC3 at 0.1, 0.5 and 2 s). With --json the last line of stdout is one JSON object:
 frequencies_hz and eigen_hz (surge, heave, pitch, yaw), eigen_damped_hz, published_hz,
 step_s, coupling, ordering, master, decays (per DOF: offset, duration, periods, time split),
 large_amplitude, run_seconds. --quick: shorter records (2 to 3 whole periods each) and the 30 m amplitude only.
@@ -149,6 +150,21 @@ def main(argv=None):
     print(f"\ndecays: {report['steps']} steps, FMU {fmu_s:.2f} s, platform {platform_s:.2f} s; "
           f"whole run {run_seconds:.1f} s")
     plots = write_plots(records, large_records, q_eq, system, args)
+    # error against step in this master (OC3, the mixed-offset decay of coupling_study.py)
+    import coupling_study
+
+    steps = (0.5, 2.0) if args.quick else (0.1, 0.5, 2.0)
+    rows = coupling_study.step_study(system, steps, args.master, h_reference=0.05)
+    print(f"\nerror against step, {args.master} (OC3, offset surge 2 m, heave 0.5 m, pitch 1 deg, "
+          "yaw 2 deg, 250 s; reference: stiffness, Gauss-Seidel, 0.05 s; max |q - q_ref| / offset):")
+    print("| h [s] | coupling | ordering | error | worst DOF |")
+    print("|---|---|---|---|---|")
+    for row in rows:
+        error = "diverged" if row["diverged"] else f"{row['error']:.2e}"
+        print(f"| {row['h_s']:g} | {row['coupling']} | {row['ordering']} | {error} | "
+              f"{row['worst_dof']} |")
+    plots.append(coupling_study.plot_errors(
+        rows, fmus.TARGET / f"error_vs_step_{args.master}.png"))
     for path in plots:
         print(f"wrote {path}")
     return 0

@@ -86,10 +86,10 @@ class System:
         return matrix, float(np.max(np.abs(np.linalg.eigvals(matrix))))
 
     def stability_limit(self, coupling, ordering, h_max=60.0):
-        """The largest h [s] with spectral radius <= 1 (bisection from h = 0.01 s), or None if
+        """The largest h [s] with spectral radius <= 1 (bisection above h = 1 ms), or None if
         stable up to h_max."""
-        low, high = 0.01, None
-        h = 0.02
+        low, high = 0.001, None
+        h = 0.002
         while h <= h_max:
             if self.amplification(h, coupling, ordering)[1] > 1.0 + 1e-12:
                 high = h

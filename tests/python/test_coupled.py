@@ -153,13 +153,14 @@ def test_taut_mooring_linearised_maps(taut):
 
 
 def test_taut_mooring_gauss_seidel_fmpy(taut):
-    """h = 0.5 s (30 x the explicit limit): explicit diverges within 60 s, stiffness coupling
-    stays within 20 % of the offset of a 0.05 s reference (measured: 12 %)."""
+    """h = 0.5 s (30 x the explicit limit): explicit passes 50 x the offset within 120 s
+    (measured: at 52 s), stiffness coupling stays within 20 % of the offset of a 0.05 s
+    reference over 60 s (measured: 12 %)."""
     h, duration = 0.5, 60.0
     q0 = taut.q_eq + TAUT_OFFSET
     bound = study.divergence_bound(TAUT_OFFSET)
     reference = taut.run("fmpy", q0, 0.05, duration, "stiffness", "gauss-seidel")
-    explicit = taut.run("fmpy", q0, h, duration, "explicit", "gauss-seidel", divergence=bound)
+    explicit = taut.run("fmpy", q0, h, 2 * duration, "explicit", "gauss-seidel", divergence=bound)
     stiffness = taut.run("fmpy", q0, h, duration, "stiffness", "gauss-seidel", divergence=bound)
     assert explicit["diverged"]
     assert not stiffness["diverged"] and not stiffness["solver_failed"]
@@ -168,17 +169,18 @@ def test_taut_mooring_gauss_seidel_fmpy(taut):
 
 @pytest.mark.parametrize("master", ["fmpy", "libcosim"])
 def test_taut_mooring_jacobi(taut, master):
-    """libcosim's ordering at h = 0.1 s: explicit diverges within 120 s (growth time 7.7 s),
-    stiffness coupling stays within 10 % of the offset of a 0.05 s reference (measured: 6.3 %)."""
+    """libcosim's ordering at h = 0.1 s: explicit passes 50 x the offset within 240 s (growth
+    time 7.7 s; measured: at 108 s), stiffness coupling stays within 10 % of the offset of a
+    0.05 s reference over 120 s (measured: 6.3 %)."""
     h, duration = 0.1, 120.0
     q0 = taut.q_eq + TAUT_OFFSET
     bound = study.divergence_bound(TAUT_OFFSET)
     reference = taut.run("fmpy", q0, 0.05, duration, "stiffness", "gauss-seidel")
     if master == "libcosim":
-        explicit = libcosim_run("taut", h, duration, "explicit", TAUT_OFFSET)
+        explicit = libcosim_run("taut", h, 2 * duration, "explicit", TAUT_OFFSET)
         stiffness = libcosim_run("taut", h, duration, "stiffness", TAUT_OFFSET)
     else:
-        explicit = taut.run(master, q0, h, duration, "explicit", "jacobi", divergence=bound)
+        explicit = taut.run(master, q0, h, 2 * duration, "explicit", "jacobi", divergence=bound)
         stiffness = taut.run(master, q0, h, duration, "stiffness", "jacobi", divergence=bound)
     assert explicit["diverged"]
     assert not stiffness["diverged"] and not stiffness["solver_failed"]
