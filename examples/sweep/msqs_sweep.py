@@ -675,29 +675,33 @@ def run(sweep: Sweep, fmu, workers=0, scheduler=None, client=None, progress=None
         status=np.zeros(n, dtype=np.int8), iterations=np.full(n, -1, dtype=np.int32),
         reason=np.array([""] * n, dtype=object), seconds=0.0, chunks=len(chunks),
         chunk_size=sweep.chunk_size or default_chunk_size(n), scheduler="serial")
-    bar = _progress(n, progress)
-    try:
-        if client is None and not scheduler and workers == 0:
+    if client is None and not scheduler and workers == 0:
+        with _progress(n, progress) as bar:
             t0 = time.perf_counter()
             for chunk in chunks:
-                _collect(results, run_chunk(chunk, str(info.path), settings), bar)
+                try:
+                    r = run_chunk(chunk, str(info.path), settings)
+                except Exception as e:  # as a lost task on a cluster: its cases fail
+                    _lost(results, chunk, e, bar)
+                    continue
+                _collect(results, r, bar)
             results.seconds = time.perf_counter() - t0
-        elif client is not None:
-            results.scheduler = f"{client.scheduler.address} (given client)"
+    elif client is not None:
+        results.scheduler = f"{client.scheduler.address} (given client)"
+        with _progress(n, progress) as bar:
             _run_distributed(client, info, chunks, settings, results, bar)
-        else:
-            with client_for(workers, scheduler) as (c, name):
-                results.scheduler = name
+    else:
+        with client_for(workers, scheduler) as (c, name):  # the bar starts once it is up
+            results.scheduler = name
+            with _progress(n, progress) as bar:
                 _run_distributed(c, info, chunks, settings, results, bar)
-    finally:
-        if bar is not None:
-            bar.close()
     return results
 
 
 def _progress(total, progress):
+    """A tqdm bar on stderr (counting cases), or a stand-in that does nothing."""
     if progress is False:
-        return None
+        return contextlib.nullcontext()
     from tqdm import tqdm
 
     return tqdm(total=total, unit="case", file=sys.stderr, smoothing=0.1,
@@ -729,6 +733,14 @@ def _collect(results: Results, r: ChunkResult, bar):
         bar.update(len(r.ok))
 
 
+def _lost(results, chunk, error, bar):
+    s = slice(chunk.start, chunk.start + len(chunk))
+    results.status[s] = STATUS_LOST
+    results.reason[s] = f"chunk {chunk.number} failed: {type(error).__name__}: {error}"
+    if bar is not None:
+        bar.update(len(chunk))
+
+
 def _run_distributed(client, info, chunks, settings, results, bar):
     from dask.distributed import as_completed
 
@@ -747,11 +759,7 @@ def _run_distributed(client, info, chunks, settings, results, bar):
         try:
             r = f.result()
         except Exception as e:  # the task raised or its workers died: the cases fail, the sweep goes on
-            s = slice(chunk.start, chunk.start + len(chunk))
-            results.status[s] = STATUS_LOST
-            results.reason[s] = f"chunk {chunk.number} failed on the cluster: {type(e).__name__}: {e}"
-            if bar is not None:
-                bar.update(len(chunk))
+            _lost(results, chunk, e, bar)
             continue
         _collect(results, r, bar)
         f.release()

@@ -220,6 +220,24 @@ def test_a_refused_parameter_set_fails_its_cases_not_the_sweep(oc3_fmu, cluster)
     assert np.array_equal(again.values, serial.values[8:])
 
 
+def test_a_failed_task_fails_its_cases_not_the_sweep(oc3_fmu, cluster, tmp_path):
+    """A task that raises on its worker (here: the FMU it is sent is not a zip file) fails its
+    chunk's cases with the error as their reason, serially and on the cluster."""
+    import dataclasses
+
+    broken = tmp_path / "broken.fmu"
+    broken.write_bytes(b"not an FMU")
+    info = dataclasses.replace(ms.FmuInfo.read(oc3_fmu), path=broken, sha256="0" * 64)
+    poses = np.zeros((10, 6))
+    poses[:, 0] = np.arange(10.0)
+    sweep = ms.Sweep(poses, OUTPUTS, chunk_size=4)
+    for r in (ms.run(sweep, info, workers=0, progress=False),
+              ms.run(sweep, info, client=cluster, progress=False)):
+        assert r.failed == 10 and (r.status == ms.STATUS_LOST).all()
+        assert all("BadZipFile" in reason for reason in r.reason), r.reason[0]
+        assert np.isnan(r.values).all()
+
+
 def test_chunking_changes_results_only_by_rounding(oc3_fmu):
     """Cases are warm-started from the previous case of their chunk, so another chunking gives
     another start point to Newton: the results agree to the solver's convergence (far below
