@@ -13,6 +13,7 @@ Coupling: "explicit" (the load held over the step) or "stiffness" (F(q) ~ F(q_li
 inside the step, K_q from the FMU's K[i,j] outputs at q_lin, mapped to q's Euler angles).
 """
 
+import shutil
 import time
 
 import numpy as np
@@ -32,6 +33,8 @@ class MooringFMU:
                  unzip_directory=None):
         description = read_model_description(str(path))
         self.references = {v.name: v.valueReference for v in description.modelVariables}
+        # an FMU extracted here is removed again by close()
+        self.extracted = unzip_directory is None
         self.directory = unzip_directory or extract(str(path))
         self.fmu = FMU2Slave(guid=description.guid, unzipDirectory=self.directory,
                              modelIdentifier=description.coSimulation.modelIdentifier,
@@ -74,6 +77,8 @@ class MooringFMU:
     def close(self):
         self.fmu.terminate()
         self.fmu.freeInstance()
+        if self.extracted:
+            shutil.rmtree(self.directory, ignore_errors=True)
 
 
 def equilibrium(fmu_path, platform=None, tolerance=1e-9):
