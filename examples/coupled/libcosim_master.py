@@ -122,11 +122,12 @@ def simulate(q0, h, duration, coupling="stiffness", deck="oc3", drag=False, extr
 def exit_now(status=0):
     """Leave the process without the interpreter's and the libraries' teardown.
 
-    A process that ran libcosim executions with the PythonFMU platform sometimes aborts after
-    its last line, at exit ("corrupted double-linked list", SIGABRT, exit 134; seen in about
-    half the runs of free_decay.py --master libcosim with some PYTHONHASHSEED values, never
-    under gdb, never before the output is complete). The scripts that use libcosim therefore
-    flush and _exit once their output is written, so that their exit code is theirs."""
+    A process that ran libcosim executions with the PythonFMU platform has aborted after its
+    last line, at interpreter exit ("corrupted double-linked list", SIGABRT, exit 134): in 5
+    of 10 runs of free_decay.py --master libcosim on a heavily loaded machine, never before the
+    output was complete, never under gdb, and not since in 11 runs; not root-caused. The
+    scripts that use libcosim therefore flush and _exit once their output is written, so that
+    their exit code is theirs."""
     import os
     import sys
 
