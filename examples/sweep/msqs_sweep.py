@@ -34,6 +34,7 @@ cluster's get it with ``Client.upload_file``; the FMU itself is shipped to the w
 
 from __future__ import annotations
 
+import atexit
 import contextlib
 import ctypes
 import hashlib
@@ -279,6 +280,7 @@ class FmuBlob:
 _lock = threading.Lock()
 _extracted = {}  # sha256 -> (unzip directory, fmpy ModelDescription)
 _hashed = {}  # (path, mtime, size) -> sha256
+_folders = []  # the temporary folders of this process's extracted FMUs
 _local = threading.local()  # .kept: {sha256: _Kept}
 _logger = None
 
@@ -335,13 +337,22 @@ def _extract(fmu):
             sha = _hashed[key] = hashlib.sha256(path.read_bytes()).hexdigest()
     with _lock:
         if sha not in _extracted:
+            folder = Path(tempfile.mkdtemp(prefix="msqs-sweep-"))
+            _folders.append(folder)
             if isinstance(fmu, FmuBlob):
-                folder = Path(tempfile.mkdtemp(prefix="msqs-sweep-"))
                 path = folder / fmu.name
                 path.write_bytes(fmu.data)
             md = read_model_description(str(path))
-            _extracted[sha] = (extract(str(path)), md)
+            _extracted[sha] = (extract(str(path), unzipdir=folder / "extracted"), md)
         return sha, _extracted[sha]
+
+
+@atexit.register
+def _remove_folders():
+    """The extracted FMUs go with the process (a worker that is killed leaves its folder in
+    the temporary directory, named msqs-sweep-*)."""
+    for folder in _folders:
+        shutil.rmtree(folder, ignore_errors=True)
 
 
 class InitializationError(Exception):
