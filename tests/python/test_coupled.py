@@ -12,6 +12,9 @@ FMU, built with PythonFMU, connected by OspSystemStructure.xml).
    maps of explicit coupling grow (spectral radius > 1) and stiffness coupling's do not; in the
    time domain explicit coupling diverges (Gauss-Seidel at 0.5 s in fmpy, Jacobi at 0.1 s in
    fmpy and libcosim) where stiffness coupling stays close to a small-step reference.
+6. The committed OspSystemStructure.xml runs in libcosim as it is.
+
+libcosim runs in subprocesses (libcosim_master.exit_now says why).
 """
 
 import json
@@ -185,3 +188,40 @@ def test_taut_mooring_jacobi(taut, master):
     assert explicit["diverged"]
     assert not stiffness["diverged"] and not stiffness["solver_failed"]
     assert relative_error(stiffness, reference, h, 0.05, TAUT_OFFSET) < 0.10
+
+
+def test_committed_osp_system_structure_runs_as_is():
+    """examples/coupled/OspSystemStructure.xml as committed (the FMUs built into target/coupled):
+    libcosim loads it, makes the 48 connections and runs 100 s from q = 0; the platform moves
+    towards its static equilibrium (pitch -0.062 deg, heave +0.017 m) under the mooring's load
+    (about -1.607 MN vertical)."""
+    import fmus
+
+    fmus.platform_fmu()
+    fmus.mooring_fmu("oc3")
+    script = """
+import json, os, sys
+from libcosimpy.CosimExecution import CosimExecution
+from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
+from libcosimpy.CosimObserver import CosimObserver
+log_output_level(CosimLogLevel.WARNING)
+ex = CosimExecution.from_osp_config_file(sys.argv[1])
+idx = {i.name.decode(): i.index for i in ex.slave_infos()}
+refs = {n: {v.name.decode(): v.reference for v in ex.slave_variables(i)} for n, i in idx.items()}
+obs = CosimObserver.create_last_value()
+ex.add_observer(observer=obs)
+ok = ex.simulate_until(target_time=100 * 10**9)
+pose = obs.last_real_values(idx["platform"], [refs["platform"][n] for n in ("x", "z", "pitch")])
+fz = obs.last_real_values(idx["mooring"], [refs["mooring"]["platform.Fz"]])[0]
+print(json.dumps({"ok": ok, "time": ex.status().current_time, "pose": pose, "fz": fz}))
+sys.stdout.flush()
+os._exit(0)
+"""
+    result = subprocess.run([sys.executable, "-c", script, str(EXAMPLE / "OspSystemStructure.xml")],
+                            cwd=REPO, capture_output=True, text=True, timeout=300)
+    assert result.returncode == 0, result.stderr[-3000:]
+    out = json.loads(result.stdout.strip().splitlines()[-1])
+    assert out["ok"] and out["time"] == 100 * 10**9, out
+    x, z, pitch = out["pose"]
+    assert -0.3 < x < 0.0 and 0.0 < z < 0.05 and -math.radians(0.2) < pitch < 0.0, out
+    assert math.isclose(out["fz"], -1.607e6, rel_tol=2e-3), out
