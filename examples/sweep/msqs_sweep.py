@@ -210,18 +210,17 @@ class Sweep:
     def chunks(self):
         """The chunks: runs of consecutive cases with equal parameters, at most chunk_size."""
         size = self.chunk_size or default_chunk_size(len(self))
-        chunks = []
-        start = 0
         n = len(self)
-        while start < n:
-            stop = start + 1
-            while (stop < n and stop - start < size
-                   and np.array_equal(self.parameters[stop], self.parameters[start])):
-                stop += 1
-            chunks.append(Chunk(number=len(chunks), start=start,
-                                parameters=tuple(float(p) for p in self.parameters[start]),
-                                inputs=self.inputs[start:stop].copy()))
-            start = stop
+        # the starts of the runs of equal parameters (vectorised: a million cases in ms)
+        changes = np.flatnonzero(np.any(self.parameters[1:] != self.parameters[:-1], axis=1)) + 1
+        runs = zip(np.concatenate([[0], changes]), np.concatenate([changes, [n]]))
+        chunks = []
+        for run_start, run_stop in runs:
+            for start in range(int(run_start), int(run_stop), size):
+                stop = min(start + size, int(run_stop))
+                chunks.append(Chunk(number=len(chunks), start=start,
+                                    parameters=tuple(float(p) for p in self.parameters[start]),
+                                    inputs=self.inputs[start:stop].copy()))
         return chunks
 
 
