@@ -255,6 +255,8 @@ def main(argv=None):
     args = parse(argv)
     fmu = args.fmu or ms.build_fmu(ms.REPO / "target" / "sweep" / "OC3Hywind_pose.fmu")
     info = ms.FmuInfo.read(fmu)
+    if not set(ms.POSE_INPUTS) <= set(info.inputs):
+        raise SystemExit(f"{fmu}: not an FMU with pose inputs (build it with --inputs pose)")
     swept = design_lines(args, info)
     outputs = tuple(f"line[{k}].T_fair" for k in info.lines()) + ("K[1,1]", "platform.Fx")
     progress = False if args.no_progress else None

@@ -250,6 +250,8 @@ def main(argv=None):
     args = parse(argv)
     fmu = args.fmu or ms.build_fmu(ms.REPO / "target" / "sweep" / "OC3Hywind_pose.fmu")
     info = ms.FmuInfo.read(fmu)
+    if not set(ms.POSE_INPUTS) <= set(info.inputs):
+        raise SystemExit(f"{fmu}: not an FMU with pose inputs (build it with --inputs pose)")
     lines = info.lines()
     headings, offsets = grid(args)
     inputs = poses(headings, offsets, args.yaw)
