@@ -131,6 +131,10 @@ pub struct Solution {
     pub residual: f64,
     /// The force scale residuals are measured against [N].
     pub force_scale: f64,
+    /// Per node, the seabed's vertical reaction R >= 0 on a node resting on the seabed
+    /// (node-seabed contact, frictionless) [N]; `None` for a node off the seabed (or without
+    /// contact). Not part of `node_forces`.
+    pub seabed_reactions: Vec<Option<f64>>,
 }
 
 impl Solution {
@@ -226,11 +230,22 @@ impl std::error::Error for SolveError {}
 /// a solve fails, relative to the depth [-].
 const ON_SEABED_HEIGHT: f64 = 1e-6;
 
+/// The residual (relative to the force scale) below which pseudo-transient relaxation hands
+/// over to Newton [-].
+const RELAXED: f64 = 1e-4;
+
+/// The most pseudo-transient steps before the fallback gives up.
+const MAX_RELAX_STEPS: usize = 500;
+
 /// One evaluation of the equations at a state.
 struct Evaluation {
     elements: Vec<ElementState>,
-    /// Residual per equation [N].
+    /// Residual per equation [N]; for a node resting on the seabed its Z row is the contact
+    /// condition instead of the force balance (see [`Equilibrium::contact`]).
     residual: Vec<f64>,
+    /// Per node, the seabed reaction of a node resting on the seabed [N] (empty when the
+    /// system has no node with seabed contact).
+    resting: Vec<Option<f64>>,
     /// Sum of line forces on each node [N].
     line_forces: Vec<[f64; 3]>,
     force_scale: f64,
@@ -392,6 +407,11 @@ pub struct Equilibrium {
     element_options: ElementOptions,
     /// Whether a warm solve starts from the first-order predictor (default: yes).
     predictor: bool,
+    /// The columns of the solved z of nodes with seabed contact (kept at z >= -depth).
+    contact_columns: Vec<usize>,
+    /// The seabed reactions of the resting nodes at the state `jacobian` was assembled at
+    /// (see [`Equilibrium::contact`]); empty without contact nodes.
+    pub(crate) resting: Vec<Option<f64>>,
 }
 
 impl Equilibrium {
@@ -401,7 +421,16 @@ impl Equilibrium {
         let n = system.unknowns.len();
         let jacobian = BandedMatrix::new(n, layout.lower, layout.upper);
         let scratch = [jacobian.clone(), jacobian.clone()];
+        let contact_columns = system
+            .nodes
+            .iter()
+            .enumerate()
+            .filter(|(_, node)| node.seabed_contact)
+            .filter_map(|(i, _)| layout.position_column[i][Axis::Z as usize])
+            .collect();
         Equilibrium {
+            contact_columns,
+            resting: Vec::new(),
             positions: system.nodes.iter().map(|n| n.position).collect(),
             lengths: system.elements.iter().map(|e| e.properties.L).collect(),
             guesses: vec![None; system.elements.len()],
@@ -483,7 +512,8 @@ impl Equilibrium {
             (Vec::new(), Vec::new(), Vec::new())
         };
         // The predictor factors the converged state's Jacobian in place: before it moves out.
-        let x = self.unknown_values();
+        let mut x = self.unknown_values();
+        self.project(&mut x);
         let predicted = if self.predictor {
             self.predict(&x)
         } else {
@@ -492,7 +522,27 @@ impl Equilibrium {
         let empty = || BandedMatrix::new(0, 0, 0);
         let mut jacobian = std::mem::replace(&mut self.jacobian, empty());
         let mut scratch = std::mem::replace(&mut self.scratch, [empty(), empty()]);
-        let outcome = self.newton(x, predicted, &mut jacobian, &mut scratch);
+        let mut outcome = self.newton(x, predicted, &mut jacobian, &mut scratch);
+        if let Err(first) = &outcome {
+            if has_unknowns && !matches!(first, SolveError::BadInput { .. }) {
+                // Newton from here found no equilibrium: start again from the same state and
+                // relax towards one first (pseudo-transient continuation), then Newton.
+                self.positions.clone_from(&saved.0);
+                self.lengths.clone_from(&saved.1);
+                self.guesses.clone_from(&saved.2);
+                let mut x = self.unknown_values();
+                self.project(&mut x);
+                let [spare, _] = &mut scratch;
+                if let Ok((relaxed, steps)) = self.relax(x, &mut jacobian, spare) {
+                    if let Ok(mut solution) =
+                        self.newton(relaxed, None, &mut jacobian, &mut scratch)
+                    {
+                        solution.iterations += steps;
+                        outcome = Ok(solution);
+                    }
+                }
+            }
+        }
         self.jacobian = jacobian;
         self.scratch = scratch;
         if outcome.is_err() && has_unknowns {
@@ -526,14 +576,15 @@ impl Equilibrium {
         self.guesses = state.guesses;
         self.converged = state.converged;
         self.jacobian.clear();
-        if let Some((_, elements)) = &self.converged {
-            for (i, (e, st)) in self.system.elements.iter().zip(elements).enumerate() {
-                let props = LineProperties {
-                    L: st.L,
-                    ..e.properties
-                };
-                add_element_jacobian(&mut self.jacobian, &self.layout, e, i, st, &props);
-            }
+        self.resting = Vec::new();
+        if let Some((positions, elements)) = &self.converged {
+            // The same balance, contact rows and assembly as the evaluation that converged.
+            let (_, mut residual, force_scale) = self.balance(elements);
+            let resting = self.contact(positions, &mut residual, force_scale);
+            let mut jacobian = std::mem::replace(&mut self.jacobian, BandedMatrix::new(0, 0, 0));
+            self.assemble(&mut jacobian, elements, &resting, &residual, force_scale);
+            self.jacobian = jacobian;
+            self.resting = resting;
         }
     }
 
@@ -611,6 +662,7 @@ impl Equilibrium {
                     self.accept(&x, &eval);
                     if n > 0 {
                         self.converged = Some((self.positions.clone(), eval.elements.clone()));
+                        self.resting = eval.resting.clone();
                     }
                     break self.finish(eval, iterations, residual);
                 }
@@ -637,7 +689,8 @@ impl Equilibrium {
             let mut accepted = None;
             let mut last_error = None;
             for _ in 0..30 {
-                let trial: Vec<f64> = x.iter().zip(&step).map(|(a, d)| a + alpha * d).collect();
+                let mut trial: Vec<f64> = x.iter().zip(&step).map(|(a, d)| a + alpha * d).collect();
+                self.project(&mut trial);
                 match self.evaluate(&trial, Some(spare)) {
                     Ok(t) => {
                         // Natural monotonicity test (Deuflhard): the trial residual, mapped
@@ -671,6 +724,144 @@ impl Equilibrium {
             self.accept(&x, &eval);
         };
         outcome
+    }
+
+    /// Pseudo-transient continuation (Kelley and Keyes 1998), the fallback when Newton from
+    /// the start finds no equilibrium: each Connect coordinate gets a pseudo-time damping,
+    /// (J - (s/tau) I) dx = -R with s = force scale / depth [N/m], so that a small tau moves
+    /// the nodes a little along their net force (the physical relaxation of the net, which
+    /// follows a slack or nearly weightless line until it becomes taut, where Newton's step
+    /// points anywhere along the slack), and tau grows as the residual falls (switched
+    /// evolution relaxation: tau *= |R_old| / |R_new|), which turns the step into Newton's.
+    /// Iterated lengths and the resting nodes' contact rows have no damping. Returns the
+    /// relaxed unknowns once the residual is below [`RELAXED`] of the force scale, and the
+    /// steps taken; `Err` if [`MAX_RELAX_STEPS`] did not get there.
+    fn relax(
+        &mut self,
+        mut x: Vec<f64>,
+        jacobian: &mut BandedMatrix,
+        spare: &mut BandedMatrix,
+    ) -> Result<(Vec<f64>, usize), SolveError> {
+        let depth = self.system.environment.depth;
+        let mut eval = self.evaluate(&x, Some(jacobian))?;
+        let relative = |e: &Evaluation| norm(&e.residual) / e.force_scale;
+        let mut r = relative(&eval);
+        let length_pairs = self.length_pairs(&eval);
+        // First steps move a node by about 1 % of the depth.
+        let mut tau = 0.01 / r.max(f64::MIN_POSITIVE);
+        let mut step = vec![0.0; x.len()];
+        for steps in 0..MAX_RELAX_STEPS {
+            if self.residual_norm(&eval).0 <= RELAXED {
+                return Ok((x, steps));
+            }
+            let damping = eval.force_scale / depth / tau;
+            for (node, columns) in self.layout.position_column.iter().enumerate() {
+                for (a, column) in columns.iter().enumerate() {
+                    let (Some(c), Some(row)) = (column, self.layout.equation_row[node][a]) else {
+                        continue;
+                    };
+                    if a == 2 && resting(&eval.resting, node) {
+                        continue;
+                    }
+                    let added = jacobian.add(row, *c, -damping);
+                    debug_assert!(added.is_ok(), "{added:?}");
+                }
+            }
+            for &(element, row, axis, c) in &length_pairs {
+                // A taut line pulls its end node less as it lengthens: d(force)/dL has the
+                // sign opposite to the line's force on the node along the row's axis.
+                let state = &eval.elements[element];
+                let e = &self.system.elements[element];
+                let force = if self.layout.equation_row[e.fairlead][axis] == Some(row) {
+                    state.fairlead_force()[axis]
+                } else {
+                    state.anchor_force()[axis]
+                };
+                let sign = if force > 0.0 { -1.0 } else { 1.0 };
+                let added = jacobian.add(row, c, sign * eval.force_scale / x[c] / tau);
+                debug_assert!(added.is_ok(), "{added:?}");
+            }
+            let solved = jacobian.factor().is_ok() && {
+                for (d, q) in step.iter_mut().zip(&eval.residual) {
+                    *d = -q;
+                }
+                jacobian.solve(&mut step).is_ok()
+            };
+            let mut trial = None;
+            if solved {
+                let mut alpha: f64 = 1.0;
+                for (c, u) in self.layout.column_unknown.iter().enumerate() {
+                    if matches!(u, Unknown::Length { .. }) && step[c] < -0.9 * x[c] {
+                        alpha = alpha.min(-0.9 * x[c] / step[c]);
+                    }
+                }
+                let mut next: Vec<f64> = x.iter().zip(&step).map(|(a, d)| a + alpha * d).collect();
+                self.project(&mut next);
+                if let Ok(t) = self.evaluate(&next, Some(spare)) {
+                    let r_next = relative(&t);
+                    if r_next.is_finite() && r_next <= 10.0 * r {
+                        trial = Some((next, t, r_next));
+                    }
+                }
+            }
+            match trial {
+                Some((next, t, r_next)) => {
+                    tau *= (r / r_next.max(f64::MIN_POSITIVE)).clamp(0.1, 10.0);
+                    x = next;
+                    eval = t;
+                    r = r_next;
+                    std::mem::swap(jacobian, spare);
+                    self.accept(&x, &eval);
+                }
+                None => {
+                    // Shorter pseudo-time; the Jacobian at x again (the damping went into it).
+                    tau *= 0.25;
+                    eval = self.evaluate(&x, Some(jacobian))?;
+                }
+            }
+        }
+        Err(self.no_convergence(&eval, MAX_RELAX_STEPS))
+    }
+
+    /// For the pseudo-time damping of the iterated lengths, which have no force balance of
+    /// their own: each length's column paired with an equation no coordinate is paired with
+    /// (the given force of a Vessel or Fix node axis at one of the element's ends, where the
+    /// line's force is largest), as (element, row, axis, column). A length with no such
+    /// equation left is not damped.
+    fn length_pairs(&self, eval: &Evaluation) -> Vec<(usize, usize, usize, usize)> {
+        let layout = &self.layout;
+        let mut taken = vec![false; self.system.equations.len()];
+        for (node, rows) in layout.equation_row.iter().enumerate() {
+            for (a, row) in rows.iter().enumerate() {
+                if let (Some(r), Some(_)) = (row, layout.position_column[node][a]) {
+                    taken[*r] = true;
+                }
+            }
+        }
+        let mut pairs = Vec::new();
+        for (i, column) in layout.length_column.iter().enumerate() {
+            let Some(c) = *column else { continue };
+            let e = &self.system.elements[i];
+            let state = &eval.elements[i];
+            let mut best: Option<(f64, usize, usize)> = None;
+            for (node, force) in [
+                (e.fairlead, state.fairlead_force()),
+                (e.anchor, state.anchor_force()),
+            ] {
+                for (a, f) in force.iter().enumerate() {
+                    if let Some(r) = layout.equation_row[node][a] {
+                        if !taken[r] && best.is_none_or(|(g, _, _)| f.abs() > g) {
+                            best = Some((f.abs(), r, a));
+                        }
+                    }
+                }
+            }
+            if let Some((_, r, a)) = best {
+                taken[r] = true;
+                pairs.push((i, r, a, c));
+            }
+        }
+        pairs
     }
 
     /// Why the iteration stopped at `eval` without converging: the residual and where it is
@@ -776,7 +967,8 @@ impl Equilibrium {
         {
             return None;
         }
-        let trial: Vec<f64> = x.iter().zip(step.iter()).map(|(a, d)| a + d).collect();
+        let mut trial: Vec<f64> = x.iter().zip(step.iter()).map(|(a, d)| a + d).collect();
+        self.project(&mut trial);
         let t = self.evaluate(&trial, Some(into)).ok()?;
         for (s, r) in trial_step.iter_mut().zip(&t.residual) {
             *s = -r;
@@ -816,6 +1008,9 @@ impl Equilibrium {
             let g = state.force_gradients(&props);
             for (row_node, block) in [(e.fairlead, &g.fairlead), (e.anchor, &g.anchor)] {
                 for (a, row) in block.iter().enumerate() {
+                    if a == 2 && self::resting(&self.resting, row_node) {
+                        continue; // its contact row does not depend on the vessel
+                    }
                     if let Some(r) = self.layout.equation_row[row_node][a] {
                         rhs[r] -= (0..3).map(|b| row[b] * (df[b] - da[b])).sum::<f64>();
                     }
@@ -832,7 +1027,21 @@ impl Equilibrium {
                 alpha = alpha.min(-0.9 * x[c] / rhs[c]);
             }
         }
-        Some(x.iter().zip(&rhs).map(|(a, d)| a + alpha * d).collect())
+        let mut predicted: Vec<f64> = x.iter().zip(&rhs).map(|(a, d)| a + alpha * d).collect();
+        self.project(&mut predicted);
+        Some(predicted)
+    }
+
+    /// Keeps the nodes with seabed contact at or above the seabed: the projection of a Newton
+    /// trial onto z >= -depth (a node that would pass below the seabed lands on it, where
+    /// [`contact`](Self::contact) decides whether it rests or lifts off).
+    fn project(&self, x: &mut [f64]) {
+        let seabed = -self.system.environment.depth;
+        for &c in &self.contact_columns {
+            if x[c] < seabed {
+                x[c] = seabed;
+            }
+        }
     }
 
     /// After the Jacobian at `x` failed to factor with `error`: where a node's coordinate is
@@ -915,7 +1124,10 @@ impl Equilibrium {
         // (node, its z from the anchor and the span, the pull)
         let mut sunk: Option<(usize, f64, f64)> = None;
         for (e, state) in system.elements.iter().zip(&eval.elements) {
-            if !e.properties.anchor_on_seabed || state.h > ON_SEABED_HEIGHT * depth {
+            if !e.properties.anchor_on_seabed
+                || state.h > ON_SEABED_HEIGHT * depth
+                || system.nodes[e.fairlead].seabed_contact
+            {
                 continue;
             }
             let Some(r) = self.layout.equation_row[e.fairlead][Axis::Z as usize] else {
@@ -1011,11 +1223,11 @@ impl Equilibrium {
     }
 
     /// Solves every element at the state `x` and forms the residuals (and, if asked, the
-    /// Jacobian into `self.jacobian`).
+    /// Jacobian into `jacobian`).
     fn evaluate(
         &self,
         x: &[f64],
-        mut jacobian: Option<&mut BandedMatrix>,
+        jacobian: Option<&mut BandedMatrix>,
     ) -> Result<Evaluation, SolveError> {
         // Without outer unknowns the state is the current one: no copies.
         let (positions, lengths) = if x.is_empty() {
@@ -1033,13 +1245,10 @@ impl Equilibrium {
             )
         };
         let system = &self.system;
+        let seabed = -system.environment.depth;
+        let contact = !self.contact_columns.is_empty();
         let mut elements = Vec::with_capacity(system.elements.len());
-        let mut line_forces = vec![[0.0; 3]; system.nodes.len()];
-        let mut force_scale: f64 = 0.0;
         let mut rounding_floor: f64 = 0.0;
-        if let Some(j) = jacobian.as_deref_mut() {
-            j.clear();
-        }
         for (i, e) in system.elements.iter().enumerate() {
             let (ra, rf) = (positions[e.anchor], positions[e.fairlead]);
             let d = [rf[0] - ra[0], rf[1] - ra[1], rf[2] - ra[2]];
@@ -1050,8 +1259,15 @@ impl Equilibrium {
             } else {
                 [1.0, 0.0]
             };
+            // A line whose anchor node rests on the seabed can lie on the seabed from it
+            // (Eqs. 6-10), as from a seabed anchor.
+            let anchor_rests = contact
+                && !e.omit_contact
+                && system.nodes[e.anchor].seabed_contact
+                && ra[2] <= seabed;
             let props = LineProperties {
                 L: lengths[i],
+                anchor_on_seabed: e.properties.anchor_on_seabed || anchor_rests,
                 ..e.properties
             };
             let guess = self.guesses[i].map(|g| g.guess(l, h));
@@ -1062,22 +1278,6 @@ impl Equilibrium {
                         error,
                     }
                 })?;
-            let state = ElementState {
-                l,
-                h,
-                direction,
-                L: lengths[i],
-                solution,
-            };
-            let ff = state.fairlead_force();
-            let fa = state.anchor_force();
-            for k in 0..3 {
-                line_forces[e.fairlead][k] += ff[k];
-                line_forces[e.anchor][k] += fa[k];
-            }
-            force_scale = force_scale
-                .max(solution.fairlead_tension())
-                .max(solution.anchor_tension());
             let k = solution
                 .stiffness
                 .iter()
@@ -1087,12 +1287,50 @@ impl Equilibrium {
             let size =
                 l + h.abs() + lengths[i] + ra.iter().chain(&rf).fold(0.0f64, |m, x| m.max(x.abs()));
             rounding_floor = rounding_floor.max(16.0 * f64::EPSILON * size * k);
-            if let Some(j) = jacobian.as_deref_mut() {
-                if !x.is_empty() {
-                    add_element_jacobian(j, &self.layout, e, i, &state, &props);
-                }
+            elements.push(ElementState {
+                l,
+                h,
+                direction,
+                L: lengths[i],
+                solution,
+            });
+        }
+        let (line_forces, mut residual, force_scale) = self.balance(&elements);
+        let resting = self.contact(&positions, &mut residual, force_scale);
+        if let Some(j) = jacobian {
+            if x.is_empty() {
+                j.clear();
+            } else {
+                self.assemble(j, &elements, &resting, &residual, force_scale);
             }
-            elements.push(state);
+        }
+        Ok(Evaluation {
+            elements,
+            residual,
+            resting,
+            line_forces,
+            force_scale,
+            rounding_floor,
+        })
+    }
+
+    /// The node force balance (Eq. 16: line forces + external force + weight and buoyancy)
+    /// with the elements at `elements`: the line forces on each node [N], the residual of each
+    /// equation [N] and the force scale (the largest tension, given force or weight) [N].
+    fn balance(&self, elements: &[ElementState]) -> (Vec<[f64; 3]>, Vec<f64>, f64) {
+        let system = &self.system;
+        let mut line_forces = vec![[0.0; 3]; system.nodes.len()];
+        let mut force_scale: f64 = 0.0;
+        for (e, state) in system.elements.iter().zip(elements) {
+            let ff = state.fairlead_force();
+            let fa = state.anchor_force();
+            for k in 0..3 {
+                line_forces[e.fairlead][k] += ff[k];
+                line_forces[e.anchor][k] += fa[k];
+            }
+            force_scale = force_scale
+                .max(state.solution.fairlead_tension())
+                .max(state.solution.anchor_tension());
         }
         let mut residual = vec![0.0; system.equations.len()];
         for q in &system.equations {
@@ -1110,13 +1348,123 @@ impl Equilibrium {
             // Eq. 16: line forces + external force + weight and buoyancy = 0.
             residual[r] = line_forces[q.node][k] + given + weight;
         }
-        Ok(Evaluation {
-            elements,
-            residual,
-            line_forces,
-            force_scale: force_scale.max(f64::MIN_POSITIVE),
-            rounding_floor,
-        })
+        (line_forces, residual, force_scale.max(f64::MIN_POSITIVE))
+    }
+
+    /// Node-seabed contact (frictionless): the gap g = z + depth >= 0, the seabed's vertical
+    /// reaction R >= 0 and R g = 0, as the semismooth equation max(r_z, -c g) = 0 in place of
+    /// the node's Z force balance r_z = 0 (r_z without the seabed; c = force scale / depth, a
+    /// scale only), solved in the same Newton iteration as everything else. A node off the
+    /// seabed keeps its force balance; the step projection ([`project`](Self::project)) lands
+    /// a node that would pass below the seabed on it (g = 0), where it rests if its lines and
+    /// weight pull it down (r_z < 0: R = -r_z, and its row becomes -c g, so the node stays)
+    /// and lifts off under its force balance otherwise. (This is the limit of a large c: the
+    /// seabed holds no node above it.) Writes the contact condition into the resting nodes'
+    /// rows of `residual` and returns the reactions per node (empty without contact nodes).
+    fn contact(
+        &self,
+        positions: &[[f64; 3]],
+        residual: &mut [f64],
+        force_scale: f64,
+    ) -> Vec<Option<f64>> {
+        if self.contact_columns.is_empty() {
+            return Vec::new();
+        }
+        let depth = self.system.environment.depth;
+        let scale = force_scale / depth;
+        let mut resting = vec![None; self.system.nodes.len()];
+        for (i, node) in self.system.nodes.iter().enumerate() {
+            let gap = positions[i][2] + depth;
+            if !node.seabed_contact || gap > 0.0 {
+                continue;
+            }
+            let Some(r) = self.layout.equation_row[i][Axis::Z as usize] else {
+                continue;
+            };
+            if residual[r] < -scale * gap {
+                resting[i] = Some(-residual[r]);
+                residual[r] = -scale * gap;
+            }
+        }
+        resting
+    }
+
+    /// A node on the seabed that its lines and weight push up (r_z > 0) lifts off, but a line
+    /// stretched flat on the seabed to it resists with an infinite dV/dh (V grows like
+    /// sqrt(2 H W h) as the end lifts), on which Newton's step would be zero. For those lines
+    /// the Jacobian takes the secant stiffness that lifts the node in one step to where the
+    /// sqrt laws balance r_z: with s_e = sqrt(2 H_e W_e) and S their sum over the node's flat
+    /// lines, the lift is h = (r_z / S)^2 and line e's secant V_e(h)/h = s_e S / r_z [N/m].
+    /// Per element: `Some(k)` for such a line (empty without contact nodes).
+    fn lift_stiffness(
+        &self,
+        elements: &[ElementState],
+        resting: &[Option<f64>],
+        residual: &[f64],
+    ) -> Vec<Option<f64>> {
+        if resting.is_empty() {
+            return Vec::new();
+        }
+        let system = &self.system;
+        let flat = |e: &crate::model::Element, st: &ElementState| {
+            st.h == 0.0
+                && !st.solution.stiffness[1][1].is_finite()
+                && system.nodes[e.fairlead].seabed_contact
+                && !self::resting(resting, e.fairlead)
+        };
+        let mut sums = vec![0.0; system.nodes.len()];
+        for (e, st) in system.elements.iter().zip(elements) {
+            if flat(e, st) {
+                sums[e.fairlead] += (2.0 * st.solution.H * e.properties.W).sqrt();
+            }
+        }
+        system
+            .elements
+            .iter()
+            .zip(elements)
+            .map(|(e, st)| {
+                let row = self.layout.equation_row[e.fairlead][Axis::Z as usize]?;
+                let push = residual[row];
+                (flat(e, st) && push > 0.0).then(|| {
+                    (2.0 * st.solution.H * e.properties.W).sqrt() * sums[e.fairlead] / push
+                })
+            })
+            .collect()
+    }
+
+    /// Assembles the outer Jacobian at `elements` into `jacobian`: each element's force
+    /// gradients, and for a resting node the contact row d(-c g)/dz = -c in place of its Z
+    /// force balance (with its z fixed, the entries in its z column multiply a zero step and
+    /// infinite ones, a line lying flat on the seabed, are left out).
+    fn assemble(
+        &self,
+        jacobian: &mut BandedMatrix,
+        elements: &[ElementState],
+        resting: &[Option<f64>],
+        residual: &[f64],
+        force_scale: f64,
+    ) {
+        jacobian.clear();
+        let lift = self.lift_stiffness(elements, resting, residual);
+        for (i, (e, st)) in self.system.elements.iter().zip(elements).enumerate() {
+            let lift = lift.get(i).copied().flatten();
+            add_element_jacobian(jacobian, &self.layout, e, i, st, resting, lift);
+        }
+        if resting.is_empty() {
+            return;
+        }
+        let scale = force_scale / self.system.environment.depth;
+        for (node, reaction) in resting.iter().enumerate() {
+            let z = Axis::Z as usize;
+            if let (Some(_), Some(r), Some(c)) = (
+                reaction,
+                self.layout.equation_row[node][z],
+                self.layout.position_column[node][z],
+            ) {
+                let added = jacobian.add(r, c, -scale);
+                debug_assert!(added.is_ok(), "{added:?}");
+            }
+        }
     }
 
     /// The solution at an accepted, converged evaluation: reactions and the seabed check.
@@ -1158,8 +1506,18 @@ impl Equilibrium {
             iterations,
             residual,
             force_scale: eval.force_scale,
+            seabed_reactions: if eval.resting.is_empty() {
+                vec![None; system.nodes.len()]
+            } else {
+                eval.resting
+            },
         })
     }
+}
+
+/// Whether `node` rests on the seabed in `resting` (see [`Equilibrium::contact`]).
+pub(crate) fn resting(resting: &[Option<f64>], node: usize) -> bool {
+    resting.get(node).is_some_and(|r| r.is_some())
 }
 
 fn norm(v: &[f64]) -> f64 {
@@ -1175,9 +1533,14 @@ fn add_element_jacobian(
     e: &crate::model::Element,
     index: usize,
     state: &ElementState,
-    props: &LineProperties,
+    resting: &[Option<f64>],
+    lift: Option<f64>,
 ) {
-    let g = state.force_gradients(props);
+    let props = LineProperties {
+        L: state.L,
+        ..e.properties
+    };
+    let g = state.force_gradients(&props);
     let (fairlead_block, anchor_block) = (g.fairlead, g.anchor);
     let (length_fairlead, length_anchor) = (g.length_fairlead, g.length_anchor);
     for (row_node, block, dL) in [
@@ -1188,6 +1551,9 @@ fn add_element_jacobian(
             let Some(r) = layout.equation_row[row_node][a] else {
                 continue;
             };
+            if a == 2 && self::resting(resting, row_node) {
+                continue; // the contact row, added by `assemble`
+            }
             // The band was sized from these same entries (Layout::new), so `add` cannot
             // fail; were it to, Newton would stall and report, never return a wrong answer.
             let mut add = |c: usize, value: f64| {
@@ -1195,11 +1561,21 @@ fn add_element_jacobian(
                 debug_assert!(added.is_ok(), "{added:?}");
             };
             for (b, &value) in block[a].iter().enumerate() {
-                if let Some(c) = layout.position_column[e.fairlead][b] {
-                    add(c, value);
-                }
-                if let Some(c) = layout.position_column[e.anchor][b] {
-                    add(c, -value);
+                // The secant of a lifting node's flat line (Equilibrium::lift_stiffness).
+                let value = match lift {
+                    Some(k) if row_node == e.fairlead && a == 2 && b == 2 && !value.is_finite() => {
+                        -k
+                    }
+                    _ => value,
+                };
+                for (node, sign) in [(e.fairlead, 1.0), (e.anchor, -1.0)] {
+                    let Some(c) = layout.position_column[node][b] else {
+                        continue;
+                    };
+                    if b == 2 && !value.is_finite() && self::resting(resting, node) {
+                        continue; // times a zero step
+                    }
+                    add(c, sign * value);
                 }
             }
             if let Some(c) = layout.length_column[index] {

@@ -64,6 +64,10 @@ pub struct Node {
     /// External force applied to the node per axis [N] (paper's sign: the force that keeps the
     /// node in equilibrium, Eq. 16); `None` = a reaction, reported after the solve.
     pub force: [Option<f64>; 3],
+    /// Whether the node rests on the seabed when its lines and weight pull it down there
+    /// (frictionless node-seabed contact, z >= -depth with a reaction R >= 0): a Connect node
+    /// with a solved z, unless the deck's `no_node_contact` option turns it off.
+    pub seabed_contact: bool,
 }
 
 /// One element (a homogeneous elastic catenary line) of the system.
@@ -79,6 +83,9 @@ pub struct Element {
     pub properties: LineProperties,
     /// The unstretched length is solved for (`#` in the deck).
     pub length_iterated: bool,
+    /// The deck's `omit_contact` flag: no seabed contact for this line, even where its anchor
+    /// node comes to rest on the seabed.
+    pub omit_contact: bool,
     /// The deck's line type name.
     pub line_type: String,
 }
@@ -218,6 +225,23 @@ impl System {
         for n in &deck.nodes {
             nodes.push(convert_node(n, &env, warnings)?);
         }
+        if let Some((ids, line)) = &deck.options.no_node_contact {
+            for &id in ids {
+                let Some(node) = nodes.iter_mut().find(|n| n.id == id) else {
+                    return Err(ModelError::BadNode {
+                        node: id,
+                        message: format!(
+                            "`no_node_contact` (SOLVER OPTIONS, line {line}) names node {id}, \
+                             which the deck does not have"
+                        ),
+                    });
+                };
+                node.seabed_contact = false;
+            }
+            if ids.is_empty() {
+                nodes.iter_mut().for_each(|n| n.seabed_contact = false);
+            }
+        }
         let mut elements = Vec::with_capacity(deck.lines.len());
         for line in &deck.lines {
             let t = &deck.line_types[line.line_type];
@@ -238,7 +262,8 @@ impl System {
                 }
             };
             let anchor = &nodes[line.anchor];
-            let on_seabed = !line.has_flag("omit_contact")
+            let omit_contact = line.has_flag("omit_contact");
+            let on_seabed = !omit_contact
                 && !anchor.iterated[2]
                 && (anchor.position[2] + env.depth).abs() <= ON_SEABED * env.depth;
             let properties = LineProperties {
@@ -255,6 +280,7 @@ impl System {
                 fairlead: line.fairlead,
                 properties,
                 length_iterated,
+                omit_contact,
                 line_type: t.name.clone(),
             });
         }
@@ -453,6 +479,7 @@ fn convert_node(
         mass: n.mass,
         displaced_volume: n.displaced_volume,
         force,
+        seabed_contact: n.kind == NodeKind::Connect && iterated[2],
     })
 }
 

@@ -20,7 +20,7 @@
 //! and both sides are the same.
 #![allow(non_snake_case)]
 
-use crate::equilibrium::{Equilibrium, Solution, SolveError};
+use crate::equilibrium::{resting, Equilibrium, Solution, SolveError};
 
 /// K_nodes = -dF/dx for the Vessel nodes [N/m].
 #[derive(Debug, Clone, PartialEq)]
@@ -106,7 +106,10 @@ impl Equilibrium {
             ] {
                 for a in 0..3 {
                     let vessel_row = slot[row_node].map(|k| 3 * k + a);
-                    let equation_row = layout.equation_row[row_node][a];
+                    // A node resting on the seabed: its Z row is the contact condition, which
+                    // the vessel does not enter (its z stays on the seabed).
+                    let equation_row = layout.equation_row[row_node][a]
+                        .filter(|_| !(a == 2 && resting(&self.resting, row_node)));
                     for (col_node, sign) in [(e.fairlead, 1.0), (e.anchor, -1.0)] {
                         for (b, &entry) in block[a].iter().enumerate() {
                             let value = sign * entry;
@@ -121,7 +124,11 @@ impl Equilibrium {
                             if let (Some(r), Some(c)) =
                                 (vessel_row, layout.position_column[col_node][b])
                             {
-                                F_u[r][c] += value; // m > 0 here: there is a column c
+                                // (A resting node's z does not move: an infinite entry there,
+                                // a line lying flat on the seabed, meets a zero rate.)
+                                if !(b == 2 && resting(&self.resting, col_node)) {
+                                    F_u[r][c] += value; // m > 0 here: there is a column c
+                                }
                             }
                         }
                     }

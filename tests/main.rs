@@ -1,5 +1,6 @@
 //! The integration tests: one binary, one module per subject.
 mod cli;
+mod contact;
 mod element_properties;
 mod element_reference;
 mod fmu_instance;

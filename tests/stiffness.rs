@@ -357,3 +357,26 @@ fn slack_lines_stiffness_is_the_slack_side() {
     }
     check("OC3 with slack lines", &s, surge(0.0));
 }
+
+/// Three clump weights resting on the seabed (node-seabed contact, issue 11): the lower line
+/// lies stretched flat on the seabed to each clump (dV/dh infinite there), the upper line lies
+/// on the seabed from it. The contact rows keep the clumps' z on the seabed, and K stays exact.
+#[test]
+fn clumps_resting_on_the_seabed_stiffness_equals_central_differences() {
+    let s = system(
+        &deck_text("clump_on_seabed.map"),
+        EnvironmentSettings::default(),
+    );
+    let (_, _, mut eq) = analytic(&s, &surge(0.0));
+    let sol = eq.solve().unwrap();
+    assert_eq!(sol.seabed_reactions.iter().flatten().count(), 3);
+    check("clumps on the seabed", &s, surge(0.0));
+    check(
+        "clumps on the seabed, moved",
+        &s,
+        Pose {
+            translation: [3.0, -2.0, 0.5],
+            rotation: [0.01, 0.0, 0.02],
+        },
+    );
+}

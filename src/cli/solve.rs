@@ -374,8 +374,10 @@ fn solution_json<'a>(
         .map(|(i, n)| {
             let p = s.positions[i];
             let f = s.node_forces[i];
+            let reaction = s.seabed_reactions.get(i).copied().flatten();
             json!({"id": n.id, "kind": kind_name(n.kind), "x": p[0], "y": p[1], "z": p[2],
-                   "Fx": f[0], "Fy": f[1], "Fz": f[2]})
+                   "Fx": f[0], "Fy": f[1], "Fz": f[2],
+                   "on_seabed": reaction.is_some(), "R": reaction.unwrap_or(0.0)})
         })
         .collect();
     let elements: Vec<ElementJson> = system
@@ -528,6 +530,17 @@ fn print_tables(system: &System, s: &Solution, profile: Option<usize>) {
     }
     outln!("(node F: the external force on the node, paper Eq. 16 sign: a reaction at Fix and");
     outln!(" Vessel nodes; the load the lines put on a vessel node is -F)");
+    for (i, n) in system.nodes.iter().enumerate() {
+        if let Some(R) = s.seabed_reactions.get(i).copied().flatten() {
+            outln!(
+                "node {} rests on the seabed (z = {} m): seabed reaction R = {:.1} N upwards \
+                 (frictionless contact)",
+                n.id,
+                -system.environment.depth,
+                R
+            );
+        }
+    }
     outln!();
     if s.iterations == 0 {
         outln!("solver: no outer loop needed (no Connect nodes, no iterated lengths)");

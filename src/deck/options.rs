@@ -114,6 +114,27 @@ fn apply(
         return Ok(());
     }
     match word.as_str() {
+        "no_node_contact" => {
+            let mut ids = Vec::with_capacity(args.len());
+            for tok in args {
+                let v = number(tok, "node number")?;
+                if !(v >= 1.0 && v.fract() == 0.0 && v <= 1e9) {
+                    return Err(tok.error(format!(
+                        "expected node numbers (whole numbers from 1) after '{}'",
+                        name.text
+                    )));
+                }
+                ids.push(v as usize);
+            }
+            let slot = &mut o.no_node_contact;
+            match slot {
+                // Several lines add up; a bare line turns contact off everywhere.
+                Some((all, _)) if !all.is_empty() && !ids.is_empty() => all.extend(ids),
+                Some((all, _)) if ids.is_empty() => all.clear(),
+                Some(_) => {}
+                None => *slot = Some((ids, row.line)),
+            }
+        }
         "repeat" => {
             let more = angles(row, name, args, o.repeat_angles_deg.len(), warnings)?;
             o.repeat_angles_deg.extend(more);

@@ -241,6 +241,9 @@ pub struct SolverOptions {
     pub inner_max_iterations: Option<usize>,
     /// MAP++ `repeat` angles [deg], in deck order; see [`Deck::expand_repeats`].
     pub repeat_angles_deg: Vec<f64>,
+    /// msqs's `no_node_contact [N ...]`: no node-seabed contact for the nodes numbered (for
+    /// every node with no numbers); the deck line it came from. `None`: contact everywhere.
+    pub no_node_contact: Option<(Vec<usize>, usize)>,
     /// Every option line as written, mapped or not, in deck order.
     pub raw: Vec<RawOption>,
 }

@@ -13,7 +13,7 @@ use crate::equilibrium::{ElementState, Solution, WarmStart, WarmState};
 use crate::vessel::Pose;
 
 const MAGIC: &[u8; 4] = b"MSQS";
-const VERSION: u32 = 3;
+const VERSION: u32 = 4;
 /// Bytes of the trailing checksum.
 const CHECKSUM: usize = 4;
 
@@ -195,6 +195,16 @@ pub fn serialize(s: &Snapshot) -> Vec<u8> {
             w.u64(sol.iterations as u64);
             w.f64(sol.residual);
             w.f64(sol.force_scale);
+            w.u64(sol.seabed_reactions.len() as u64);
+            for r in &sol.seabed_reactions {
+                match r {
+                    None => w.u8(0),
+                    Some(r) => {
+                        w.u8(1);
+                        w.f64(*r);
+                    }
+                }
+            }
         }
     }
     let checksum = crc32fast::hash(&w.0);
@@ -287,6 +297,17 @@ pub fn deserialize(bytes: &[u8], guid: &str) -> Result<Snapshot, String> {
             iterations: r.u64()? as usize,
             residual: r.f64()?,
             force_scale: r.f64()?,
+            seabed_reactions: {
+                let n = r.len(1)?;
+                let mut reactions = Vec::with_capacity(n);
+                for _ in 0..n {
+                    reactions.push(match r.u8()? {
+                        0 => None,
+                        _ => Some(r.f64()?),
+                    });
+                }
+                reactions
+            },
         }),
     };
     if r.at != body.len() {
