@@ -4,7 +4,11 @@
 //! independently of the solver: every element's spans recomputed from its returned (H, V) by
 //! the catenary equations (or the closed forms of the vertical and slack regimes) against the
 //! node positions, every node's force balance recomputed from the element end forces, node
-//! weights and given forces, no node below the seabed, every number finite.
+//! weights and given forces, no node below the seabed, every number finite. Connect nodes have
+//! node-seabed contact: for a node reported resting on the seabed the check asks z = -depth,
+//! R >= 0 and its vertical balance with R (frictionless), and checks each line that starts at
+//! it with its anchor on the seabed. A scene is rejected only with independent evidence that
+//! the model has no equilibrium ([`no_equilibrium`]).
 //!
 //! A scene is fully determined by (seed, index): [`generate`] rebuilds it.
 #![allow(non_snake_case)]
@@ -13,14 +17,16 @@ use std::time::Instant;
 
 use crate::catenary::{self, LineProperties, Regime};
 use crate::deck::NodeKind;
-use crate::element::ElementError;
-use crate::equilibrium::{Equilibrium, Solution, SolveError};
+use crate::equilibrium::{Equilibrium, Solution};
 use crate::model::{Axis, Element, Environment, Equation, Node, SolverSettings, System, Unknown};
 
 /// Span residual (relative to the element's unstretched length) above which a scene fails [-].
 pub const SPAN_TOLERANCE: f64 = 1e-9;
 /// Force residual (relative to the scene's force scale) above which a scene fails [-].
 pub const FORCE_TOLERANCE: f64 = 1e-9;
+/// How far (relative to the depth) a node may be below the seabed, or a resting node off it,
+/// before a scene fails [-].
+pub const SEABED_TOLERANCE: f64 = 1e-9;
 
 /// SplitMix64: a tiny, fast, deterministic generator (Steele, Lea and Flood 2014).
 #[derive(Debug, Clone)]
@@ -202,6 +208,7 @@ impl Builder {
             mass,
             displaced_volume: volume,
             force: if free { [Some(0.0); 3] } else { [None; 3] },
+            seabed_contact: free,
         });
         self.nodes.len() - 1
     }
@@ -231,6 +238,7 @@ impl Builder {
                 anchor_on_seabed: on_seabed,
             },
             length_iterated: false,
+            omit_contact: false,
             line_type: name.to_string(),
         });
     }
@@ -450,6 +458,7 @@ pub fn check(system: &System, solution: &Solution) -> Check {
     if solution.positions.len() != n
         || solution.elements.len() != system.elements.len()
         || solution.node_forces.len() != n
+        || solution.seabed_reactions.len() != n
     {
         c.problems
             .push("solution has the wrong number of nodes or elements".into());
@@ -463,11 +472,30 @@ pub fn check(system: &System, solution: &Solution) -> Check {
                 .push(format!("node {}: non-finite position or force", node.id));
             return c;
         }
-        if p[2] < -env.depth * (1.0 + 1e-9) {
+        if p[2] < -env.depth * (1.0 + SEABED_TOLERANCE) {
             c.problems.push(format!(
                 "node {} is below the seabed: z = {} m",
                 node.id, p[2]
             ));
+        }
+        if let Some(R) = solution.seabed_reactions[i] {
+            // Resting on the seabed: at it, pushed up by it, never pulled down.
+            if !node.seabed_contact {
+                c.problems.push(format!(
+                    "node {} has a seabed reaction but no seabed contact",
+                    node.id
+                ));
+            }
+            if !(R.is_finite() && R >= 0.0) {
+                c.problems
+                    .push(format!("node {}: seabed reaction R = {R} < 0", node.id));
+            }
+            if !within((p[2] + env.depth).abs(), SEABED_TOLERANCE * env.depth) {
+                c.problems.push(format!(
+                    "node {} rests on the seabed but z = {} m, depth {} m",
+                    node.id, p[2], env.depth
+                ));
+            }
         }
         for k in 0..3 {
             if !node.iterated[k] && p[k] != node.position[k] && node.kind != NodeKind::Vessel {
@@ -493,8 +521,14 @@ pub fn check(system: &System, solution: &Solution) -> Check {
         let (ra, rf) = (solution.positions[e.anchor], solution.positions[e.fairlead]);
         let (dx, dy, h) = (rf[0] - ra[0], rf[1] - ra[1], rf[2] - ra[2]);
         let l = dx.hypot(dy);
+        // Seabed contact: from a fixed anchor on the seabed (the system's flag), or from a
+        // Connect anchor node with seabed contact that is at (or on) the seabed in this
+        // solution, unless the line omits contact.
+        let anchor = &system.nodes[e.anchor];
+        let anchor_rests = anchor.seabed_contact && !e.omit_contact && ra[2] <= -env.depth;
         let p = LineProperties {
             L: st.L,
+            anchor_on_seabed: e.properties.anchor_on_seabed || anchor_rests,
             ..e.properties
         };
         let (L, W, EA) = (p.L, p.W, p.EA);
@@ -622,7 +656,12 @@ pub fn check(system: &System, solution: &Solution) -> Check {
                 }
                 None => solution.node_forces[i][k],
             };
-            let w = if k == 2 { weight } else { 0.0 };
+            // Frictionless contact: the seabed pushes a resting node up, and only up.
+            let w = if k == 2 {
+                weight + solution.seabed_reactions[i].unwrap_or(0.0)
+            } else {
+                0.0
+            };
             balance.push((node.id, k, line[i][k] + external + w));
         }
     }
@@ -666,6 +705,8 @@ pub struct SceneResult {
     pub family: Family,
     pub description: String,
     pub outcome: Outcome,
+    /// Whether a node rested on the seabed in at least one of the solves.
+    pub on_seabed: bool,
     /// Largest span residual over the solves [-].
     pub span_residual: f64,
     /// Largest force residual over the solves [-].
@@ -676,29 +717,11 @@ pub struct SceneResult {
     pub log: Vec<String>,
 }
 
-/// Whether a solver error means that no equilibrium exists (a physical reason), rather than
-/// a solver failure.
-fn physical_reason(e: &SolveError) -> Option<String> {
-    match e {
-        SolveError::BelowSeabed { .. } | SolveError::OnSeabed { .. } => {
-            Some(format!("no equilibrium off the seabed: {e}"))
-        }
-        SolveError::Element {
-            error: ElementError::FairleadBelowSeabed { .. },
-            ..
-        } => Some(format!("a node would sink below the seabed: {e}")),
-        _ => None,
-    }
-}
-
 /// `system` with the Connect nodes `pinned` held at `height` above the seabed (z = -depth +
-/// height): their z no longer iterated and their vertical balance dropped, so the vertical
-/// force that holds each one there becomes a reaction. Every element keeps the seabed contact
-/// the model gives it: contact only for a line whose anchor is a fixed node on the seabed, so a
-/// line that starts at a pinned node hangs free, as it does from that node at any height in
-/// the model. (Giving it contact instead would let the line from a buoy to the vessel rest on
-/// the seabed with V_A = 0 in the probe while it hangs from the buoy, V_A < 0, in the model:
-/// the probe would then find every net-buoyant node lifting off whether or not it can.)
+/// height): their z no longer iterated, their vertical balance dropped and their seabed contact
+/// off, so the vertical force that holds each one there becomes a reaction. A line that
+/// starts at a pinned node hangs free (no seabed contact), as it does in the model from a
+/// node at any height above the seabed.
 fn pin_nodes(system: &System, pinned: &[usize], height: f64) -> System {
     let depth = system.environment.depth;
     let mut sys = system.clone();
@@ -706,6 +729,7 @@ fn pin_nodes(system: &System, pinned: &[usize], height: f64) -> System {
         sys.nodes[k].iterated[2] = false;
         sys.nodes[k].position[2] = -depth + height;
         sys.nodes[k].force[2] = None;
+        sys.nodes[k].seabed_contact = false;
         sys.unknowns.retain(|u| {
             *u != Unknown::Position {
                 node: k,
@@ -741,95 +765,48 @@ fn solve_checked(
     Ok(s)
 }
 
-/// Whether Connect nodes rest on the seabed at the given vessel positions (a clump too
-/// heavy for its lines, or a buoy too weak to carry the lines hanging from it), found
-/// without the main solve: every Connect node is pinned to the seabed (z =
-/// -depth, its vertical balance dropped, placed just beyond its seabed line's reach so that
-/// line lies stretched on the seabed), the rest solved; nodes the seabed would have to pull
-/// down are released and the solve repeated. Returns the reason in words, with the seabed
-/// reactions, if at least one node needs the seabed's support. The lines keep the model's
-/// seabed contact (see [`pin_nodes`]): a line that starts at a pinned node hangs free.
-///
-/// `Err` says why not: no Connect node needs the seabed (so an equilibrium off the seabed
-/// should exist), or the probe itself could not be solved.
-pub fn rests_on_seabed(
-    system: &System,
-    vessel_positions: &[(usize, [f64; 3])],
-) -> Result<String, String> {
-    let env = system.environment;
-    let mut pinned: Vec<usize> = (0..system.nodes.len())
-        .filter(|&k| {
-            let n = &system.nodes[k];
-            n.kind == NodeKind::Connect && n.iterated[2]
-        })
-        .collect();
-    for _round in 0..4 {
-        if pinned.is_empty() {
-            return Err(
-                "pinned to the seabed, every Connect node would lift off, so an \
-                        equilibrium off the seabed should exist"
-                    .into(),
-            );
-        }
-        let mut sys = pin_nodes(system, &pinned, 0.0);
-        for &k in &pinned {
-            for e in &system.elements {
-                if e.fairlead == k && e.properties.anchor_on_seabed {
-                    let anchor = system.nodes[e.anchor].position;
-                    let p = system.nodes[k].position;
-                    let (dx, dy) = (p[0] - anchor[0], p[1] - anchor[1]);
-                    let d = dx.hypot(dy).max(f64::MIN_POSITIVE);
-                    let reach = e.properties.L * (1.0 + 1e-4);
-                    sys.nodes[k].position[0] = anchor[0] + dx / d * reach;
-                    sys.nodes[k].position[1] = anchor[1] + dy / d * reach;
-                }
-            }
-        }
-        let s = solve_checked(&sys, vessel_positions, "the seabed probe")?;
-        if s.positions.iter().any(|p| p[2] < -env.depth * (1.0 + 1e-9)) {
-            return Err("the seabed probe put a node below the seabed".into());
-        }
-        let lifting: Vec<usize> = pinned
-            .iter()
-            .copied()
-            .filter(|&k| s.node_forces[k][2] <= 0.0)
-            .collect();
-        if lifting.is_empty() {
-            let words: Vec<String> = pinned
-                .iter()
-                .map(|&k| {
-                    let n = &system.nodes[k];
-                    format!(
-                        "node {} (M = {} kg, B = {} m^3) needs {:.6e} N of seabed support",
-                        n.id, n.mass, n.displaced_volume, s.node_forces[k][2]
-                    )
-                })
-                .collect();
-            return Ok(format!(
-                "no equilibrium off the seabed: pinned to the seabed, {}; the model has no \
-                 node-seabed contact",
-                words.join(", ")
-            ));
-        }
-        pinned.retain(|k| !lifting.contains(k));
+/// The lowest point [m] of a suspended element given its anchor's height `za` [m] and its
+/// solved (H, V_A), from the elastic catenary (Eq. 3b along the line from the anchor): the
+/// anchor itself unless the line leaves it downwards (V_A < 0), else where the tension turns
+/// horizontal, s* = min(-V_A / W, L) from the anchor.
+fn lowest_point(za: f64, H: f64, VA: f64, W: f64, EA: f64, L: f64) -> f64 {
+    if !(VA < 0.0 && W > 0.0 && H > 0.0) {
+        return za;
     }
-    Err("the seabed probe's active set did not settle in 4 rounds".into())
+    let s = (-VA / W).min(L);
+    let v = VA + W * s;
+    za + H / W * ((1.0 + (v / H).powi(2)).sqrt() - (1.0 + (VA / H).powi(2)).sqrt())
+        + (VA * s + 0.5 * W * s * s) / EA
+}
+
+/// One height of [`vertical_support_scan`], per Connect node.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Support {
+    /// The node's index.
+    pub node: usize,
+    /// The vertical force that holds the node at the height [N] (positive: it must be held
+    /// up; its lines and weight pull it down).
+    pub force: f64,
+    /// The lowest point of the lines that start at the node (the node's own height if none
+    /// leaves it downwards), relative to the seabed [m] (negative: a line sags through it).
+    pub lowest: f64,
 }
 
 /// The vertical force that would hold each Connect node at each of `heights` above the
 /// seabed [m] (ascending), at the given vessel positions: every Connect node pinned at that
 /// height (see [`pin_nodes`]) and the rest solved, each height warm-started from the last
-/// one solved. Per height, the forces per Connect node in node order, as (node index, force
-/// [N], positive: the node must be held up), or why that height's solve failed or did not
-/// verify. A node with its z free settles where this force is zero, so a node whose force is
-/// positive at every height from the seabed to the surface has no equilibrium off the seabed:
+/// one solved, each solution verified by [`check`]. Per height, one [`Support`] per Connect
+/// node in node order, or why that height's solve failed or did not verify. A node with its
+/// z free settles off the seabed where this force is zero, so a node whose force is positive
+/// at every height from the seabed to the fairleads has no equilibrium off the seabed:
 /// wherever it is, its lines and weight pull it down. (The lines of different Connect nodes
 /// meet only at fixed nodes in the spread families, so each node's column stands alone.)
 pub fn vertical_support_scan(
     system: &System,
     vessel_positions: &[(usize, [f64; 3])],
     heights: &[f64],
-) -> Vec<Result<Vec<(usize, f64)>, String>> {
+) -> Vec<Result<Vec<Support>, String>> {
+    let depth = system.environment.depth;
     let connect: Vec<usize> = (0..system.nodes.len())
         .filter(|&k| system.nodes[k].kind == NodeKind::Connect && system.nodes[k].iterated[2])
         .collect();
@@ -842,9 +819,103 @@ pub fn vertical_support_scan(
             for &k in &connect {
                 start.nodes[k].position = s.positions[k];
             }
-            Ok(connect.iter().map(|&k| (k, s.node_forces[k][2])).collect())
+            Ok(connect
+                .iter()
+                .map(|&k| {
+                    let lowest = system
+                        .elements
+                        .iter()
+                        .zip(&s.elements)
+                        .filter(|(e, _)| e.anchor == k)
+                        .map(|(e, st)| {
+                            let p = &e.properties;
+                            let za = s.positions[k][2];
+                            lowest_point(za, st.solution.H, st.solution.VA, p.W, p.EA, st.L)
+                        })
+                        .fold(s.positions[k][2], f64::min);
+                    Support {
+                        node: k,
+                        force: s.node_forces[k][2],
+                        lowest: lowest + depth,
+                    }
+                })
+                .collect())
         })
         .collect()
+}
+
+/// The heights of the independent scan of a failed solve: from 1e-6 m above the seabed,
+/// doubling, up to just below the fairleads (`top` above the seabed) [m].
+fn scan_heights(top: f64) -> Vec<f64> {
+    let mut heights = Vec::new();
+    let mut h = 1e-6;
+    while h < top {
+        heights.push(h);
+        h *= 2.0;
+    }
+    heights.push(top * (1.0 - 1e-6));
+    heights
+}
+
+/// Why the model has no equilibrium at the given vessel positions, found without the main
+/// solve, or `Err` with why that could not be shown. The one case the model cannot represent:
+/// a net-buoyant Connect node (a buoy) cannot rest on the seabed (on the seabed the lines at
+/// it lie flat or pull it up, never down, so its lift would need a negative reaction), and
+/// off the seabed, at every height the scan tries ([`vertical_support_scan`], up to the
+/// fairleads), it is pulled down because a line that starts at it sags through the seabed.
+/// Physically that line would touch down between its two suspended ends; one catenary
+/// element with seabed contact only from its anchor cannot.
+pub fn no_equilibrium(
+    system: &System,
+    vessel_positions: &[(usize, [f64; 3])],
+) -> Result<String, String> {
+    let env = system.environment;
+    let fairlead = vessel_positions
+        .iter()
+        .map(|(_, p)| p[2])
+        .fold(f64::INFINITY, f64::min);
+    let top = env.depth + fairlead;
+    if top.is_nan() || top <= 0.0 {
+        return Err("no fairlead above the seabed to scan up to".into());
+    }
+    let heights = scan_heights(top);
+    let mut rows = Vec::new();
+    for (row, h) in vertical_support_scan(system, vessel_positions, &heights)
+        .into_iter()
+        .zip(&heights)
+    {
+        rows.push(row.map_err(|e| format!("the height scan failed at {h} m: {e}"))?);
+    }
+    let mut words = Vec::new();
+    for j in 0..rows[0].len() {
+        let k = rows[0][j].node;
+        let node = &system.nodes[k];
+        let lift = env.rho * env.g * node.displaced_volume - node.mass * env.g;
+        let pulled_down = rows.iter().all(|row| row[j].force > 0.0);
+        let sags = rows[0][j].lowest < 0.0;
+        if lift > 0.0 && pulled_down && sags {
+            words.push(format!(
+                "node {} (net lift {:.4e} N) cannot rest on the seabed and is pulled down at \
+                 every height from {:e} m to {:.4e} m above it ({:.4e} N at {:e} m, where a \
+                 line from it sags {:.4e} m through the seabed)",
+                node.id, lift, heights[0], top, rows[0][j].force, heights[0], -rows[0][j].lowest
+            ));
+        }
+    }
+    if words.is_empty() {
+        return Err(format!(
+            "the height scan finds no buoy without an equilibrium: {:?}",
+            rows.iter()
+                .zip(&heights)
+                .map(|(row, h)| (h, row.iter().map(|s| s.force).collect::<Vec<_>>()))
+                .collect::<Vec<_>>()
+        ));
+    }
+    Ok(format!(
+        "the model has no equilibrium: {}; one element cannot touch down between two \
+         suspended ends",
+        words.join(", ")
+    ))
 }
 
 /// Solves `scene` at each of its offsets and checks every solution.
@@ -857,6 +928,7 @@ pub fn run_scene(scene: &Scene) -> SceneResult {
         family: scene.family,
         description: scene.description.clone(),
         outcome: Outcome::Verified,
+        on_seabed: false,
         span_residual: 0.0,
         force_residual: 0.0,
         solve_time: 0.0,
@@ -880,18 +952,21 @@ pub fn run_scene(scene: &Scene) -> SceneResult {
             Ok(s) => s,
             Err(e) => {
                 result.log.push(format!("step {step}: solver error: {e}"));
-                // A rejection needs an independent physical reason: a sinking node that,
-                // pinned to the seabed, needs the seabed's support.
-                result.outcome = match rests_on_seabed(system, &positions) {
-                    Ok(reason) => Outcome::Rejected(format!(
-                        "step {step}: {reason} (solver: {})",
-                        physical_reason(&e).unwrap_or_else(|| e.to_string())
-                    )),
+                // A rejection needs independent evidence that the model has no equilibrium.
+                result.outcome = match no_equilibrium(system, &positions) {
+                    Ok(reason) => Outcome::Rejected(format!("step {step}: {reason} (solver: {e})")),
                     Err(why) => Outcome::Failed(format!("step {step}: solver error: {e} ({why})")),
                 };
                 break;
             }
         };
+        let resting: Vec<String> = solution
+            .seabed_reactions
+            .iter()
+            .zip(&system.nodes)
+            .filter_map(|(r, n)| r.map(|r| format!("node {} R={r:.6e}", n.id)))
+            .collect();
+        result.on_seabed |= !resting.is_empty();
         let c = check(system, &solution);
         let regimes: Vec<String> = solution
             .elements
@@ -907,11 +982,16 @@ pub fn run_scene(scene: &Scene) -> SceneResult {
             .collect();
         result.log.push(format!(
             "step {step}: offset {offset:?}, {} outer iterations, span residual {:.3e}, force \
-             residual {:.3e}; {}",
+             residual {:.3e}; {}{}",
             solution.iterations,
             c.span_residual,
             c.force_residual,
-            regimes.join(" ")
+            regimes.join(" "),
+            if resting.is_empty() {
+                String::new()
+            } else {
+                format!("; on the seabed: {}", resting.join(", "))
+            }
         ));
         result.span_residual = result.span_residual.max(c.span_residual);
         result.force_residual = result.force_residual.max(c.force_residual);
@@ -930,6 +1010,8 @@ pub struct FamilySummary {
     pub family: Family,
     pub count: usize,
     pub verified: usize,
+    /// Verified scenes with a node resting on the seabed in at least one solve.
+    pub on_seabed: usize,
     pub rejected: usize,
     pub failed: usize,
     pub median_span_residual: f64,
@@ -968,6 +1050,10 @@ pub fn summarise(results: &[SceneResult]) -> Vec<FamilySummary> {
                 family,
                 count: rs.len(),
                 verified: count_of(|o| *o == Outcome::Verified),
+                on_seabed: rs
+                    .iter()
+                    .filter(|r| r.on_seabed && r.outcome == Outcome::Verified)
+                    .count(),
                 rejected: count_of(|o| matches!(o, Outcome::Rejected(_))),
                 failed: count_of(|o| matches!(o, Outcome::Failed(_))),
                 max_span_residual: spans.iter().copied().fold(0.0, f64::max),

@@ -1,8 +1,9 @@
 //! The stress generator: a short run verifies, and the checker catches wrong answers.
 
-use msqs::equilibrium::{Equilibrium, SolveError};
+use msqs::equilibrium::Equilibrium;
 use msqs::stress::{
     check, generate, run, run_scene, summarise, vertical_support_scan, Family, Outcome, Scene,
+    Support,
 };
 
 /// The failed scenes of a run, one line each with what re-runs them.
@@ -42,14 +43,111 @@ fn vessel_positions(scene: &Scene, step: usize) -> Vec<(usize, [f64; 3])> {
         .collect()
 }
 
-/// Formerly failing spread-buoy scenes (seed 1: 35, 119, 287; 5447 at its second offset,
-/// where the buoy needs only 1.7 N of support) have no equilibrium with every buoy off the
-/// seabed: the line from a buoy to the vessel may not rest on the seabed (its anchor, the
-/// buoy, is not a fixed seabed node), so its catenary sags below the seabed and hangs more
-/// weight on the buoy than the buoy's net lift. They are rejected, and independently of the
-/// solver a scan over the buoys' height shows a buoy that needs upward support at every
-/// height from the seabed to the fairleads' depth. (The seabed probe used to give that line
-/// seabed contact, V_A = 0, and so found every net-buoyant node lifting off.)
+/// 2000 scenes of one seed: nothing fails, clumps rest on the seabed in many of them and those
+/// verify (the checker's contact conditions: z = -depth, R >= 0, the vertical balance with R,
+/// the lines from the resting node checked with their anchor on the seabed), and the only
+/// rejections are buoys for which the independent height scan shows that the model has no
+/// equilibrium.
+#[test]
+fn clumps_rest_on_the_seabed_and_only_sinking_buoys_are_rejected() {
+    let results = run(2, 2000);
+    let failed: Vec<String> = results
+        .iter()
+        .filter_map(|r| match &r.outcome {
+            Outcome::Failed(m) => Some(format!("--seed 2 --only {}: {m}", r.index)),
+            _ => None,
+        })
+        .collect();
+    assert!(failed.is_empty(), "{}", failed.join("\n"));
+    for r in &results {
+        if let Outcome::Rejected(m) = &r.outcome {
+            assert_eq!(r.family, Family::SpreadBuoy, "scene {}: {m}", r.index);
+            assert!(
+                m.contains("the model has no equilibrium")
+                    && m.contains("cannot rest on the seabed")
+                    && m.contains("through the seabed"),
+                "scene {}: {m}",
+                r.index
+            );
+        }
+    }
+    let summary = summarise(&results);
+    let clump = summary
+        .iter()
+        .find(|s| s.family == Family::SpreadClump)
+        .unwrap();
+    assert_eq!(clump.verified, clump.count, "{clump:?}");
+    assert!(clump.on_seabed >= clump.count / 4, "{clump:?}");
+    assert!(
+        summary
+            .iter()
+            .filter(|s| s.family != Family::SpreadClump)
+            .all(|s| s.on_seabed == 0),
+        "{summary:?}"
+    );
+}
+
+/// Formerly rejected clump scenes (seed 1: 10, 22, 34 at its second offset) solve with clumps
+/// resting on the seabed, and the reaction agrees with an independent formulation: the clumps
+/// pinned at z = -depth (z no longer solved, the vertical force that holds them there a
+/// reaction) where the line to the vessel is fully suspended, so that contact does not matter.
+#[test]
+fn resting_clumps_verify_and_their_reaction_is_the_pinned_support() {
+    let mut compared = 0;
+    for (index, step) in [(10, 0), (22, 0), (34, 1)] {
+        let scene = generate(1, index);
+        assert_eq!(scene.family, Family::SpreadClump);
+        let r = run_scene(&scene);
+        assert_eq!(r.outcome, Outcome::Verified, "scene {index}: {:?}", r.log);
+        assert!(r.on_seabed, "scene {index}: {:?}", r.log);
+        let mut eq = Equilibrium::new(scene.system.clone());
+        for k in 0..=step {
+            for (v, p) in vessel_positions(&scene, k) {
+                eq.set_position(v, p).unwrap();
+            }
+            let s = eq.solve().unwrap();
+            if k < step {
+                continue;
+            }
+            assert!(check(&scene.system, &s).verified());
+            let depth = scene.system.environment.depth;
+            let pinned = vertical_support_scan(&scene.system, &vessel_positions(&scene, k), &[0.0])
+                .remove(0)
+                .unwrap_or_else(|e| panic!("scene {index}: {e}"));
+            for p in pinned {
+                let Some(reaction) = s.seabed_reactions[p.node] else {
+                    continue;
+                };
+                assert_eq!(s.positions[p.node][2], -depth);
+                // Only where the line from the clump to its vessel hangs free.
+                let to_vessel = scene
+                    .system
+                    .elements
+                    .iter()
+                    .position(|e| e.anchor == p.node)
+                    .unwrap();
+                if s.elements[to_vessel].solution.VA <= 0.0 {
+                    continue;
+                }
+                assert!(
+                    (reaction - p.force).abs() <= 1e-9 * s.force_scale,
+                    "scene {index}, node index {}: R = {reaction}, pinned {}",
+                    p.node,
+                    p.force
+                );
+                compared += 1;
+            }
+        }
+    }
+    assert!(compared >= 3, "{compared}");
+}
+
+/// Spread-buoy scenes (seed 1: 35, 119, 287; 5447 at its second offset, where the buoy needs
+/// only 1.7 N of support) for which the model has no equilibrium: a buoy cannot rest on the
+/// seabed (the lines there lie flat or pull it up), and off the seabed the line from a buoy to
+/// the vessel, free of the seabed because its anchor (the buoy) is off it, sags through the
+/// seabed and hangs more weight on the buoy than its net lift, at every height from the seabed
+/// to the fairleads' depth. They are rejected with that evidence, which this test re-derives.
 #[test]
 fn sinking_buoys_are_rejected_for_a_reason_the_height_scan_confirms() {
     for (index, step) in [(35, 0), (119, 0), (287, 0), (5447, 1)] {
@@ -60,49 +158,50 @@ fn sinking_buoys_are_rejected_for_a_reason_the_height_scan_confirms() {
             panic!("scene {index}: {:?}", r.outcome);
         };
         assert!(
-            reason.starts_with(&format!("step {step}: no equilibrium off the seabed"))
-                && reason.contains("of seabed support")
-                && reason.contains("was driven onto the seabed"),
+            reason.starts_with(&format!("step {step}: the model has no equilibrium"))
+                && reason.contains("cannot rest on the seabed"),
             "scene {index}: {reason}"
         );
         let positions = vessel_positions(&scene, step);
         let depth = scene.system.environment.depth;
         let top = depth + positions[0].1[2];
-        let mut heights = vec![0.0];
+        let mut heights = vec![1e-9];
         let mut h = 1e-6;
         while h < top {
             heights.push(h);
-            h *= 2.0;
+            h *= 1.5;
         }
         heights.push(top * (1.0 - 1e-6));
-        let rows: Vec<Vec<(usize, f64)>> =
-            vertical_support_scan(&scene.system, &positions, &heights)
-                .into_iter()
-                .zip(&heights)
-                .map(|(row, h)| row.unwrap_or_else(|e| panic!("scene {index} at {h} m: {e}")))
-                .collect();
+        let rows: Vec<Vec<Support>> = vertical_support_scan(&scene.system, &positions, &heights)
+            .into_iter()
+            .zip(&heights)
+            .map(|(row, h)| row.unwrap_or_else(|e| panic!("scene {index} at {h} m: {e}")))
+            .collect();
         let sinking = (0..rows[0].len())
-            .filter(|&j| rows.iter().all(|row| row[j].1 > 0.0))
+            .filter(|&j| rows.iter().all(|row| row[j].force > 0.0) && rows[0][j].lowest < 0.0)
             .count();
         assert!(sinking > 0, "scene {index}: {rows:?}");
     }
 }
 
-/// The solver says why: the buoy ends on the seabed still pulled down, by what the pinned
-/// probe finds it needs (seed 1, scene 287: 1.9488e3 N, within 0.1 %).
+/// The solver does not converge where no equilibrium exists (seed 1, scene 287), and the
+/// scan finds what holds a buoy down just above the seabed: 1.9488e3 N (within 0.1 %; the
+/// pull the solver used to report with the buoy driven onto the seabed).
 #[test]
-fn a_sinking_buoy_is_reported_on_the_seabed_with_its_pull() {
+fn a_sinking_buoy_fails_to_solve_and_the_scan_finds_its_pull() {
     let scene = generate(1, 287);
+    let positions = vessel_positions(&scene, 0);
     let mut eq = Equilibrium::new(scene.system.clone());
-    for (v, p) in vessel_positions(&scene, 0) {
+    for &(v, p) in &positions {
         eq.set_position(v, p).unwrap();
     }
-    match eq.solve() {
-        Err(SolveError::OnSeabed { z, depth, pull, .. }) => {
-            assert!((z + depth).abs() <= 1e-6 * depth, "z = {z}");
-            assert!((pull - 1948.75).abs() <= 2.0, "pull = {pull}");
-        }
-        other => panic!("{other:?}"),
+    assert!(eq.solve().is_err());
+    let row = vertical_support_scan(&scene.system, &positions, &[1e-6])
+        .remove(0)
+        .unwrap();
+    for s in row {
+        assert!((s.force - 1948.75).abs() <= 2.0, "{s:?}");
+        assert!(s.lowest < -200.0, "{s:?}");
     }
 }
 
@@ -128,7 +227,7 @@ fn scenes_are_reproducible() {
     assert_ne!(generate(5, 3).description, generate(6, 3).description);
 }
 
-/// A solved scene of `family` (the first verified one of seed 1).
+/// A solved scene of `family` with no node on the seabed (the first of seed 1).
 fn solved(family: Family) -> (msqs::model::System, msqs::equilibrium::Solution) {
     for i in 0..1000 {
         let scene = generate(1, i);
@@ -138,7 +237,9 @@ fn solved(family: Family) -> (msqs::model::System, msqs::equilibrium::Solution) 
         let mut eq = Equilibrium::new(scene.system.clone());
         if let Ok(s) = eq.solve() {
             assert!(check(&scene.system, &s).verified());
-            return (scene.system, s);
+            if s.seabed_reactions.iter().all(Option::is_none) {
+                return (scene.system, s);
+            }
         }
     }
     panic!("no solved {family:?} scene");
@@ -181,4 +282,76 @@ fn checker_catches_wrong_answers() {
     let mut bad = good;
     bad.elements[1].solution.HA = f64::NAN;
     assert!(!check(&system, &bad).verified());
+}
+
+/// Seed 1, scene 10 at its second offset: clumps (nodes 3 and 9) rest on the seabed, and the
+/// line from node 9 to its vessel lies on the seabed from it.
+fn resting() -> (msqs::model::System, msqs::equilibrium::Solution) {
+    let scene = generate(1, 10);
+    let mut eq = Equilibrium::new(scene.system.clone());
+    let mut s = None;
+    for step in 0..2 {
+        for (v, p) in vessel_positions(&scene, step) {
+            eq.set_position(v, p).unwrap();
+        }
+        s = Some(eq.solve().unwrap());
+    }
+    (scene.system, s.unwrap())
+}
+
+#[test]
+fn checker_catches_wrong_contact() {
+    let (system, good) = resting();
+    let c = check(&system, &good);
+    assert!(c.verified(), "{:?}", c.problems);
+    let depth = system.environment.depth;
+    let node = 8; // node 9
+    let reaction = good.seabed_reactions[node].expect("node 9 rests on the seabed");
+    assert!(reaction > 0.0);
+    let line = system
+        .elements
+        .iter()
+        .position(|e| e.anchor == node)
+        .unwrap();
+    assert!(
+        good.elements[line].solution.LB > 0.0,
+        "{:?}",
+        good.elements[line]
+    );
+    let fails = |bad: &msqs::equilibrium::Solution, what: &str| {
+        let c = check(&system, bad);
+        assert!(!c.verified(), "{what}: {c:?}");
+        c.problems.join("; ")
+    };
+    // A wrong reaction, or none: the vertical balance no longer closes.
+    let mut bad = good.clone();
+    bad.seabed_reactions[node] = Some(reaction * (1.0 + 1e-6));
+    assert!(fails(&bad, "R off").contains("FZ force balance"));
+    let mut bad = good.clone();
+    bad.seabed_reactions[node] = None;
+    assert!(fails(&bad, "R dropped").contains("FZ force balance"));
+    // The seabed pulling a node down.
+    let mut bad = good.clone();
+    bad.seabed_reactions[node] = Some(-reaction);
+    assert!(fails(&bad, "R < 0").contains("seabed reaction R"));
+    // A reaction on a node without seabed contact (a vessel node).
+    let mut bad = good.clone();
+    bad.seabed_reactions[7] = Some(0.0);
+    assert!(fails(&bad, "vessel R").contains("no seabed contact"));
+    // Resting, but off the seabed.
+    let mut bad = good.clone();
+    bad.positions[node][2] = -depth + 1e-3;
+    assert!(fails(&bad, "lifted").contains("rests on the seabed but z"));
+    // Below the seabed.
+    let mut bad = good.clone();
+    bad.positions[node][2] = -depth * (1.0 + 1e-6);
+    assert!(fails(&bad, "sunk").contains("below the seabed"));
+    // The line lying on the seabed from the resting node: a wrong seabed length, and the same
+    // answer checked against a line that may not touch the seabed (omit_contact).
+    let mut bad = good.clone();
+    bad.elements[line].solution.LB *= 1.0 + 1e-6;
+    assert!(fails(&bad, "L_B").contains("span residual"));
+    let mut omit = system.clone();
+    omit.elements[line].omit_contact = true;
+    assert!(!check(&omit, &good).verified());
 }

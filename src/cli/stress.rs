@@ -33,6 +33,7 @@ fn outcome_json(r: &SceneResult) -> serde_json::Value {
         "index": r.index,
         "family": r.family.name(),
         "status": status,
+        "on_seabed": r.on_seabed,
         "reason": reason,
         "scene": r.description,
         "span_residual": r.span_residual,
@@ -80,6 +81,7 @@ pub fn run(args: &StressArgs) -> Result<ExitCode, String> {
                     "family": s.family.name(),
                     "count": s.count,
                     "verified": s.verified,
+                    "on_seabed": s.on_seabed,
                     "rejected": s.rejected,
                     "failed": s.failed,
                     "median_span_residual": s.median_span_residual,
@@ -110,10 +112,11 @@ pub fn run(args: &StressArgs) -> Result<ExitCode, String> {
             stress::FORCE_TOLERANCE
         );
         outln!(
-            "{:<14} {:>6} {:>8} {:>8} {:>6} {:>11} {:>11} {:>11} {:>11} {:>11}",
+            "{:<14} {:>6} {:>8} {:>9} {:>8} {:>6} {:>11} {:>11} {:>11} {:>11} {:>11}",
             "family",
             "count",
             "verified",
+            "on-seabed",
             "rejected",
             "failed",
             "med span",
@@ -122,16 +125,19 @@ pub fn run(args: &StressArgs) -> Result<ExitCode, String> {
             "max force",
             "med solve"
         );
-        let (mut n, mut v, mut rj) = (0, 0, 0);
+        let (mut n, mut v, mut sb, mut rj) = (0, 0, 0, 0);
         for s in &summary {
             n += s.count;
             v += s.verified;
+            sb += s.on_seabed;
             rj += s.rejected;
             outln!(
-                "{:<14} {:>6} {:>8} {:>8} {:>6} {:>11.3e} {:>11.3e} {:>11.3e} {:>11.3e} {:>9.2} us",
+                "{:<14} {:>6} {:>8} {:>9} {:>8} {:>6} {:>11.3e} {:>11.3e} {:>11.3e} {:>11.3e} \
+                 {:>9.2} us",
                 s.family.name(),
                 s.count,
                 s.verified,
+                s.on_seabed,
                 s.rejected,
                 s.failed,
                 s.median_span_residual,
@@ -141,7 +147,15 @@ pub fn run(args: &StressArgs) -> Result<ExitCode, String> {
                 s.median_solve_time * 1e6
             );
         }
-        outln!("{:<14} {:>6} {:>8} {:>8} {:>6}", "total", n, v, rj, failed);
+        outln!(
+            "{:<14} {:>6} {:>8} {:>9} {:>8} {:>6}",
+            "total",
+            n,
+            v,
+            sb,
+            rj,
+            failed
+        );
         outln!("wall time {wall:.2} s");
         for r in results
             .iter()
