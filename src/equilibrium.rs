@@ -686,6 +686,14 @@ impl Equilibrium {
                     }
                 }
             }
+            // A node above the seabed that the step would take below it: the step is cut
+            // where the first one lands (the projection then holds nodes already there).
+            let seabed = -self.system.environment.depth;
+            for &c in &self.contact_columns {
+                if step[c] < 0.0 && x[c] > seabed && x[c] + step[c] < seabed {
+                    alpha = alpha.min((x[c] - seabed) / -step[c]);
+                }
+            }
             let mut accepted = None;
             let mut last_error = None;
             for _ in 0..30 {
