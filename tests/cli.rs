@@ -198,9 +198,82 @@ fn solve_table_and_plot() {
     assert!(err.contains("node 2: X and FX are both `#`"), "{err}");
     let text = std::fs::read_to_string(&svg).unwrap();
     assert!(text.starts_with("<svg") && text.matches("<polyline").count() == 18);
-    let (code, _, err) = msqs(&["solve", &deck("fig8.map"), "--plot", "x.png"]);
-    assert_eq!(code, 2);
-    assert!(err.contains("only .svg"), "{err}");
+    for (plot, why) in [
+        ("x.pdf", "unsupported extension .pdf"),
+        ("x", "no extension"),
+    ] {
+        let (code, _, err) = msqs(&["solve", &deck("fig8.map"), "--plot", plot]);
+        assert_eq!(code, 2, "{err}");
+        assert!(
+            err.contains(&format!("--plot {plot}: {why}"))
+                && err.contains("the supported formats are FILE.svg and FILE.png"),
+            "{err}"
+        );
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// `--plot FILE.png`: the SVG's figure at 2 pixels per SVG pixel (rounded), with its lines and its text
+/// (the font is built into msqs: the title's pixels are there on a machine without fonts).
+#[cfg(feature = "png")]
+#[test]
+fn solve_plot_png_is_the_svg_rasterised() {
+    use resvg::tiny_skia::Pixmap;
+    let dir = std::env::temp_dir().join(format!("msqs-plot-png-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let (svg, png) = (dir.join("fig8.svg"), dir.join("fig8.PNG"));
+    for path in [&svg, &png] {
+        let (code, _, err) = msqs(&["solve", &deck("fig8.map"), "--plot", path.to_str().unwrap()]);
+        assert_eq!(code, 0, "{err}");
+        assert!(err.contains("wrote the profile plot to"), "{err}");
+    }
+    let text = std::fs::read_to_string(&svg).unwrap();
+    let attribute = |name: &str| -> u32 {
+        let start = text.find(&format!(" {name}=\"")).unwrap() + name.len() + 3;
+        let value: f64 = text[start..start + text[start..].find('"').unwrap()]
+            .parse()
+            .unwrap();
+        (2.0 * value).round() as u32
+    };
+    let bytes = std::fs::read(&png).unwrap();
+    assert!(bytes.starts_with(b"\x89PNG\r\n\x1a\n"), "a PNG signature");
+    let image = Pixmap::decode_png(&bytes).expect("a PNG that decodes");
+    assert_eq!(
+        (image.width(), image.height()),
+        (attribute("width"), attribute("height"))
+    );
+    let (w, pixels) = (image.width() as usize, image.pixels());
+    assert!(
+        pixels.iter().all(|p| p.alpha() == 255),
+        "opaque (a white background)"
+    );
+    let white = pixels
+        .iter()
+        .filter(|p| (p.red(), p.green(), p.blue()) == (255, 255, 255))
+        .count();
+    assert!(
+        white < pixels.len() * 99 / 100,
+        "not an empty canvas: {white} white"
+    );
+    // The line colours of src/cli/plot.rs (#1f77b4 blue, #d62728 red, #2ca02c green).
+    for (r, g, b) in [(0x1f, 0x77, 0xb4), (0xd6, 0x27, 0x28), (0x2c, 0xa0, 0x2c)] {
+        assert!(
+            pixels
+                .iter()
+                .any(|p| (p.red(), p.green(), p.blue()) == (r, g, b)),
+            "a line in #{r:02x}{g:02x}{b:02x}"
+        );
+    }
+    // The title "msqs: DECK" (black, 14 px at y = 22) is alone above y = 30: its text is drawn.
+    let dark_in_title = pixels[..30 * 2 * w]
+        .iter()
+        .filter(|p| p.red() < 100 && p.green() < 100 && p.blue() < 100)
+        .count();
+    assert!(
+        dark_in_title > 500,
+        "the title's text: {dark_in_title} dark pixels"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]

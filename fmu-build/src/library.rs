@@ -207,12 +207,15 @@ pub fn build(workspace: &Path, toolchain: Toolchain) -> Result<Library, String> 
             }
         },
     };
+    // --no-default-features: the library without the binary's `png` feature (resvg), which
+    // it never uses: the FMU's build does not compile it.
     let common = [
         "--profile",
         PROFILE,
         "--lib",
         "-p",
         "msqs",
+        "--no-default-features",
         "--message-format=json-render-diagnostics",
     ];
     let (mut command, description) = match &zig {

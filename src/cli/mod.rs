@@ -4,6 +4,8 @@ pub mod output;
 pub mod bench;
 pub mod element;
 pub mod plot;
+#[cfg(feature = "png")]
+pub mod png;
 pub mod solve;
 pub mod stress;
 

@@ -53,7 +53,9 @@ pub struct SolveArgs {
     /// Print JSON instead of tables.
     #[arg(long)]
     json: bool,
-    /// Draw the line profiles (side view x-z and plan view x-y) into FILE (.svg).
+    /// Draw the line profiles (side view x-z and plan view x-y) into FILE: .svg, or .png (the
+    /// same figure rasterised by resvg at 2 pixels per SVG pixel: 2240 pixels wide, up to 1220
+    /// high as the data need; its text in a font built into msqs).
     #[arg(long, value_name = "FILE")]
     plot: Option<PathBuf>,
     /// Add N points (s, x, y, z, T) of each element's profile in global coordinates (N >= 2).
@@ -149,6 +151,39 @@ fn list(items: &[String]) -> String {
     }
 }
 
+/// What `--plot FILE` writes, from FILE's extension (either case).
+#[derive(Clone, Copy)]
+enum PlotFormat {
+    Svg,
+    #[cfg(feature = "png")]
+    Png,
+}
+
+impl PlotFormat {
+    fn of(path: &Path) -> Result<PlotFormat, String> {
+        let extension = path.extension().and_then(|e| e.to_str());
+        match extension.map(str::to_ascii_lowercase).as_deref() {
+            Some("svg") => Ok(PlotFormat::Svg),
+            #[cfg(feature = "png")]
+            Some("png") => Ok(PlotFormat::Png),
+            #[cfg(not(feature = "png"))]
+            Some("png") => Err(format!(
+                "--plot {}: this msqs was built without PNG output (cargo feature `png`); \
+                 use FILE.svg",
+                path.display()
+            )),
+            _ => Err(format!(
+                "--plot {}: {}; the supported formats are FILE.svg and FILE.png",
+                path.display(),
+                match extension {
+                    Some(e) => format!("unsupported extension .{e}"),
+                    None => "no extension".to_string(),
+                }
+            )),
+        }
+    }
+}
+
 /// Parses `x,y,z,roll,pitch,yaw` (angles in degrees).
 fn parse_pose(text: &str) -> Result<Pose, String> {
     let values: Vec<f64> = text
@@ -169,14 +204,11 @@ fn parse_pose(text: &str) -> Result<Pose, String> {
 
 pub fn run(args: &SolveArgs) -> Result<ExitCode, String> {
     super::check_profile(args.profile)?;
-    if let Some(plot) = &args.plot {
-        if plot.extension().and_then(|e| e.to_str()) != Some("svg") {
-            return Err(format!(
-                "--plot {}: only .svg output is supported",
-                plot.display()
-            ));
-        }
-    }
+    let plot = args
+        .plot
+        .as_deref()
+        .map(|path| PlotFormat::of(path).map(|format| (path, format)))
+        .transpose()?;
     let pose = args.pose.as_deref().map(parse_pose).transpose()?;
     let mut system = load(&args.deck, &args.environment)?;
     if let Some(t) = args.tolerance {
@@ -230,9 +262,14 @@ pub fn run(args: &SolveArgs) -> Result<ExitCode, String> {
         }
     };
     let system = equilibrium.system();
-    if let Some(path) = &args.plot {
+    if let Some((path, format)) = plot {
         let svg = super::plot::svg(system, &solution, &args.deck.display().to_string());
-        std::fs::write(path, svg).map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+        let bytes = match format {
+            PlotFormat::Svg => svg.into_bytes(),
+            #[cfg(feature = "png")]
+            PlotFormat::Png => super::png::png(&svg).map_err(|e| format!("--plot: {e}"))?,
+        };
+        std::fs::write(path, bytes).map_err(|e| format!("cannot write {}: {e}", path.display()))?;
         eprintln!("msqs: wrote the profile plot to {}", path.display());
     }
     if args.json {
