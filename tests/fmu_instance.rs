@@ -627,3 +627,38 @@ fn a_failed_pose_holds_the_last_good_solution() {
         "an Integer is not set with fmi2SetReal"
     );
 }
+
+/// A deck in the FMU's resources that is not UTF-8: fmi2Instantiate fails with the line and
+/// column of the first bad byte (as `msqs check` reports it), not with "stream did not
+/// contain valid UTF-8".
+#[test]
+fn a_deck_that_is_not_utf8_is_located_at_instantiation() {
+    let case = OC3_POSE;
+    let options = BuildOptions {
+        input_mode: case.mode,
+        depth: case.depth,
+        rho: None,
+        g: case.g,
+        deck_file: case.deck.to_string(),
+    };
+    let mut bytes = deck_text(case.deck).into_bytes();
+    // A Latin-1 degree sign (0xb0) after "ok, " on a new second line: line 2, column 5.
+    let first_line_end = bytes.iter().position(|&b| b == b'\n').unwrap();
+    bytes.splice(
+        first_line_end + 1..first_line_end + 1,
+        b"ok, \xb0C\n".iter().copied(),
+    );
+    let dir = std::env::temp_dir().join(format!("msqs-fmu-utf8-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join(case.deck), bytes).unwrap();
+    std::fs::write(dir.join(BUILD_OPTIONS_FILE), options.to_text()).unwrap();
+    let result = Instance::instantiate("test", "any", &dir, Box::new(|_, _, _| {}), false);
+    std::fs::remove_dir_all(&dir).unwrap();
+    let err = result.err().expect("a deck that is not UTF-8 is refused");
+    assert!(
+        err.starts_with("OC3Hywind_MAP.dat: ")
+            && err.contains("line 2, column 5: expected UTF-8")
+            && err.contains("\\xb0"),
+        "{err}"
+    );
+}

@@ -36,8 +36,12 @@ struct Args {
 }
 
 fn run(args: Args) -> Result<(), String> {
-    let deck_text = std::fs::read_to_string(&args.deck)
+    let deck_bytes = std::fs::read(&args.deck)
         .map_err(|e| format!("cannot read {}: {e}", args.deck.display()))?;
+    // As the msqs CLI reads a deck: bytes that are not UTF-8 are an error at their line and
+    // column.
+    let deck_text =
+        msqs::deck::utf8(&deck_bytes).map_err(|e| format!("{}: {e}", args.deck.display()))?;
     let stem = args
         .deck
         .file_stem()
@@ -57,7 +61,7 @@ fn run(args: Args) -> Result<(), String> {
         g: args.g,
         deck_file: file_name,
     };
-    let description = fmu_build::model_description(&deck_text, &options, &stem)
+    let description = fmu_build::model_description(deck_text, &options, &stem)
         .map_err(|e| format!("{}: {e}", args.deck.display()))?;
     let workspace = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
         .parent()
@@ -67,7 +71,7 @@ fn run(args: Args) -> Result<(), String> {
     let output = args
         .output
         .unwrap_or_else(|| PathBuf::from(format!("{stem}.fmu")));
-    fmu_build::package(&output, &description, &library, &deck_text, &options)?;
+    fmu_build::package(&output, &description, &library, deck_text, &options)?;
     let count = |c| {
         description
             .model_variables

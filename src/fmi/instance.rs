@@ -245,8 +245,12 @@ pub fn load_resources(directory: &Path) -> Result<(String, Deck, BuildOptions), 
         std::fs::read_to_string(&path).map_err(|e| format!("cannot read {}: {e}", path.display()))
     };
     let options = BuildOptions::from_text(&read(variables::BUILD_OPTIONS_FILE)?)?;
-    let text = read(&options.deck_file)?;
-    let parsed = deck::parse(&text).map_err(|e| format!("{}: {e}", options.deck_file))?;
+    let path = directory.join(&options.deck_file);
+    let bytes = std::fs::read(&path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+    // Bytes that are not UTF-8 are an error at their line and column, as in the msqs CLI.
+    let located = |e: deck::DeckError| format!("{}: {e}", options.deck_file);
+    let text = deck::utf8(&bytes).map_err(located)?.to_string();
+    let parsed = deck::parse(&text).map_err(located)?;
     Ok((text, parsed.deck, options))
 }
 
