@@ -247,9 +247,27 @@ def main(argv=None):
         args.write.parent.mkdir(parents=True, exist_ok=True)
         args.write.write_text(text)
         log(f"wrote {args.write} in {time.perf_counter() - t_start:.0f} s")
+        benchmarks = args.write.parent / "benchmarks.md"
+        if benchmarks.exists():
+            write_benchmarks_section(benchmarks, text)
+            log(f"wrote its section of {benchmarks}")
     else:
         sys.stdout.write(text)
     return 0
+
+
+# The first line of this script's section of docs/benchmarks.md, from which `msqs bench
+# --write docs` keeps the file's end as it is (KEPT_SECTION in src/cli/bench/mod.rs).
+KEPT_SECTION = "<!-- section written by examples/sweep/bench_sweep.py -->"
+
+
+def write_benchmarks_section(path, text):
+    """Replace (or add) the sweep section at the end of docs/benchmarks.md with `text`, its
+    headings one level down (the file has one title)."""
+    old = path.read_text()
+    head = old.split(KEPT_SECTION)[0].rstrip("\n")
+    body = "\n".join("#" + line if line.startswith("#") else line for line in text.splitlines())
+    path.write_text(f"{head}\n\n{KEPT_SECTION}\n{body}\n")
 
 
 if __name__ == "__main__":

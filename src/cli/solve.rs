@@ -317,7 +317,10 @@ fn print_stiffness(system: &System, k: &Stiffness) {
         k.load[4],
         k.load[5]
     );
-    outln!("K_body = -d(load)/d(x, y, z, roll, pitch, yaw) [N/m, N/rad, N m/m, N m/rad]:");
+    outln!(
+        "K_body = -d(load)/d(x, y, z, small rotations about the global x, y, z axes at the \
+         pose) [N/m, N/rad, N m/m, N m/rad]:"
+    );
     out!("  {:>6}", "");
     for n in names {
         out!(" {n:>13}");

@@ -540,8 +540,9 @@ pub fn variables(system: &System, options: &BuildOptions) -> Vec<Variable> {
                 InputMode::Pose => (
                     body_stiffness_unit(row, col),
                     format!(
-                        "Body stiffness K_body[{},{}] = -d(load)/d(pose), moments about the \
-                         displaced reference point",
+                        "Body stiffness K_body[{},{}] = -d(load)/d(x, y, z, small rotations \
+                         about the global axes at the current pose; not the Euler-angle inputs), \
+                         moments about the displaced reference point",
                         row + 1,
                         col + 1
                     ),

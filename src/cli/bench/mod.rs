@@ -397,6 +397,14 @@ pub fn run(args: &BenchArgs) -> Result<ExitCode, String> {
             std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
             let md = dir.join("benchmarks.md");
             let svg = dir.join("benchmarks.svg");
+            // The sweep throughput (examples/sweep/bench_sweep.py) keeps its section here.
+            let kept = std::fs::read_to_string(&md)
+                .ok()
+                .and_then(|old| kept_section(&old).map(str::to_string));
+            let markdown = match kept {
+                Some(section) => format!("{markdown}\n{section}"),
+                None => markdown,
+            };
             std::fs::write(&md, &markdown).map_err(|e| format!("{}: {e}", md.display()))?;
             std::fs::write(&svg, plot::svg(&results))
                 .map_err(|e| format!("{}: {e}", svg.display()))?;
@@ -410,4 +418,29 @@ pub fn run(args: &BenchArgs) -> Result<ExitCode, String> {
         None => out!("{markdown}"),
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// The first line of the section of docs/benchmarks.md that another command writes (the
+/// sweep throughput, by examples/sweep/bench_sweep.py): `msqs bench --write` keeps it, from
+/// this line to the end of the file.
+pub const KEPT_SECTION: &str = "<!-- section written by examples/sweep/bench_sweep.py -->";
+
+/// The kept section of an existing benchmarks.md, if it has one.
+fn kept_section(old: &str) -> Option<&str> {
+    old.find(KEPT_SECTION).map(|start| &old[start..])
+}
+
+#[cfg(test)]
+mod kept_section_tests {
+    use super::*;
+
+    #[test]
+    fn the_sweep_section_is_kept_to_the_end() {
+        let old = format!("# Benchmarks\nold numbers\n{KEPT_SECTION}\n## Sweeps\n| a |\n");
+        assert_eq!(
+            kept_section(&old),
+            Some(&*format!("{KEPT_SECTION}\n## Sweeps\n| a |\n"))
+        );
+        assert_eq!(kept_section("# Benchmarks\nno sweeps\n"), None);
+    }
 }
