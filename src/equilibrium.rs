@@ -243,8 +243,8 @@ struct Evaluation {
     /// Residual per equation [N]; for a node resting on the seabed its Z row is the contact
     /// condition instead of the force balance (see [`Equilibrium::contact`]).
     residual: Vec<f64>,
-    /// Per node, the seabed reaction of a node resting on the seabed [N] (empty when the
-    /// system has no node with seabed contact).
+    /// Per node, the seabed reaction of a node resting on the seabed [N] (empty when no
+    /// node with seabed contact is on the seabed).
     resting: Vec<Option<f64>>,
     /// Sum of line forces on each node [N].
     line_forces: Vec<[f64; 3]>,
@@ -1368,7 +1368,8 @@ impl Equilibrium {
     /// weight pull it down (r_z < 0: R = -r_z, and its row becomes -c g, so the node stays)
     /// and lifts off under its force balance otherwise. (This is the limit of a large c: the
     /// seabed holds no node above it.) Writes the contact condition into the resting nodes'
-    /// rows of `residual` and returns the reactions per node (empty without contact nodes).
+    /// rows of `residual` and returns the reactions per node (empty when no node with contact
+    /// is on the seabed).
     fn contact(
         &self,
         positions: &[[f64; 3]],
@@ -1380,7 +1381,8 @@ impl Equilibrium {
         }
         let depth = self.system.environment.depth;
         let scale = force_scale / depth;
-        let mut resting = vec![None; self.system.nodes.len()];
+        // Allocated only once a node is on the seabed (resting or lifting off).
+        let mut resting = Vec::new();
         for (i, node) in self.system.nodes.iter().enumerate() {
             let gap = positions[i][2] + depth;
             if !node.seabed_contact || gap > 0.0 {
@@ -1389,6 +1391,9 @@ impl Equilibrium {
             let Some(r) = self.layout.equation_row[i][Axis::Z as usize] else {
                 continue;
             };
+            if resting.is_empty() {
+                resting = vec![None; self.system.nodes.len()];
+            }
             if residual[r] < -scale * gap {
                 resting[i] = Some(-residual[r]);
                 residual[r] = -scale * gap;
