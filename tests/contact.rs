@@ -40,10 +40,24 @@ fn clump_deck_with(option: &str) -> String {
     format!("{}\n{option}\n", text.trim_end())
 }
 
+/// The clump deck with the upper lines `L` m long (330 in the deck: they lie on the seabed
+/// from the clump; 306: they leave the clump upwards and carry part of its weight).
+fn clump_deck_with_upper_lines(L: f64) -> String {
+    let text = deck_text("clump_on_seabed.map");
+    let changed = text.replace("chain 330", &format!("chain {L}"));
+    assert_eq!(changed.matches(&format!("chain {L} ")).count(), 3);
+    changed
+}
+
 #[test]
 fn clump_on_the_seabed_rests_with_its_net_weight_less_the_lines_pull() {
-    let text = deck_text("clump_on_seabed.map");
-    let system = system(&text);
+    for L in [330.0, 306.0] {
+        clump_rests(&clump_deck_with_upper_lines(L), L == 306.0);
+    }
+}
+
+fn clump_rests(text: &str, pulled_up: bool) {
+    let system = system(text);
     let s = Equilibrium::new(system.clone()).solve().expect("solves");
     let env = system.environment;
     let mut resting = 0;
@@ -76,6 +90,15 @@ fn clump_on_the_seabed_rests_with_its_net_weight_less_the_lines_pull() {
         }
         let net_weight = node.mass * env.g - env.rho * env.g * node.displaced_volume;
         let expected = net_weight - pull;
+        if pulled_up {
+            assert!(pull > 0.1 * net_weight, "node {}: pull {pull} N", node.id);
+        } else {
+            assert_eq!(
+                pull, 0.0,
+                "node {}: its lines lie on the seabed there",
+                node.id
+            );
+        }
         assert!(R > 0.0, "node {}: R = {R} N", node.id);
         assert!(
             (R - expected).abs() <= 1e-9 * net_weight,
@@ -85,9 +108,9 @@ fn clump_on_the_seabed_rests_with_its_net_weight_less_the_lines_pull() {
         );
     }
     assert_eq!(resting, 3, "the three clumps rest on the seabed");
-    // The line from each resting clump up to the vessel lies on the seabed from it.
+    // The line from each resting clump up to the vessel lies on the seabed from it (when long).
     for (e, st) in system.elements.iter().zip(&s.elements) {
-        if system.nodes[e.anchor].mass > 0.0 {
+        if system.nodes[e.anchor].mass > 0.0 && !pulled_up {
             assert!(
                 st.solution.LB > 0.0,
                 "element {}: L_B = {}",

@@ -379,4 +379,15 @@ fn clumps_resting_on_the_seabed_stiffness_equals_central_differences() {
             rotation: [0.01, 0.0, 0.02],
         },
     );
+    // Shorter upper lines leave the resting clumps upwards and carry part of their weight.
+    let text = deck_text("clump_on_seabed.map").replace("chain 330", "chain 306");
+    let s = system(&text, EnvironmentSettings::default());
+    let (_, _, mut eq) = analytic(&s, &surge(0.0));
+    let sol = eq.solve().unwrap();
+    assert_eq!(sol.seabed_reactions.iter().flatten().count(), 3);
+    assert!(sol
+        .elements
+        .iter()
+        .all(|e| e.solution.LB == 0.0 || e.h == 0.0));
+    check("clumps on the seabed, lines pulling up", &s, surge(0.0));
 }
