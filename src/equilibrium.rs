@@ -230,6 +230,10 @@ impl std::error::Error for SolveError {}
 /// a solve fails, relative to the depth [-].
 const ON_SEABED_HEIGHT: f64 = 1e-6;
 
+/// Height above the seabed, relative to the depth, within which the line search cuts or
+/// projects a step that would take a node below the seabed [-].
+const NEAR_SEABED: f64 = 0.01;
+
 /// The residual (relative to the force scale) below which pseudo-transient relaxation hands
 /// over to Newton [-].
 const RELAXED: f64 = 1e-4;
@@ -686,11 +690,15 @@ impl Equilibrium {
                     }
                 }
             }
-            // A node above the seabed that the step would take below it: the step is cut
-            // where the first one lands (the projection then holds nodes already there).
+            // A node near the seabed (within NEAR_SEABED of the depth) that the step would
+            // take below it: the step is cut where the first one lands, and the trials are
+            // projected onto the seabed for nodes near it. A node far above it is left to the
+            // line search (a Newton step from a poor start often overshoots the seabed by far;
+            // cutting there would cost a full evaluation of a far trial), until it comes near.
             let seabed = -self.system.environment.depth;
+            let near = seabed + NEAR_SEABED * self.system.environment.depth;
             for &c in &self.contact_columns {
-                if step[c] < 0.0 && x[c] > seabed && x[c] + step[c] < seabed {
+                if step[c] < 0.0 && x[c] > seabed && x[c] <= near && x[c] + step[c] < seabed {
                     alpha = alpha.min((x[c] - seabed) / -step[c]);
                 }
             }
@@ -698,7 +706,7 @@ impl Equilibrium {
             let mut last_error = None;
             for _ in 0..30 {
                 let mut trial: Vec<f64> = x.iter().zip(&step).map(|(a, d)| a + alpha * d).collect();
-                self.project(&mut trial);
+                self.project_near(&x, &mut trial);
                 match self.evaluate(&trial, Some(spare)) {
                     Ok(t) => {
                         // Natural monotonicity test (Deuflhard): the trial residual, mapped
@@ -1038,6 +1046,18 @@ impl Equilibrium {
         let mut predicted: Vec<f64> = x.iter().zip(&rhs).map(|(a, d)| a + alpha * d).collect();
         self.project(&mut predicted);
         Some(predicted)
+    }
+
+    /// [`project`](Self::project) for the nodes within [`NEAR_SEABED`] of the depth above the
+    /// seabed at `x` (the line search's projection).
+    fn project_near(&self, x: &[f64], trial: &mut [f64]) {
+        let depth = self.system.environment.depth;
+        let near = -depth + NEAR_SEABED * depth;
+        for &c in &self.contact_columns {
+            if x[c] <= near && trial[c] < -depth {
+                trial[c] = -depth;
+            }
+        }
     }
 
     /// Keeps the nodes with seabed contact at or above the seabed: the projection of a Newton
