@@ -681,15 +681,7 @@ impl Equilibrium {
                 }
             }
             let step_norm = norm(&step);
-            // Keep iterated lengths positive: at most a tenfold shrink per step.
-            let mut alpha: f64 = 1.0;
-            for (c, u) in self.layout.column_unknown.iter().enumerate() {
-                if let Unknown::Length { .. } = u {
-                    if step[c] < -0.9 * x[c] {
-                        alpha = alpha.min(-0.9 * x[c] / step[c]);
-                    }
-                }
-            }
+            let mut alpha = self.length_step_limit(&x, &step);
             // A node near the seabed (within NEAR_SEABED of the depth) that the step would
             // take below it: the step is cut where the first one lands, and the trials are
             // projected onto the seabed for nodes near it. A node far above it is left to the
@@ -805,12 +797,7 @@ impl Equilibrium {
             };
             let mut trial = None;
             if solved {
-                let mut alpha: f64 = 1.0;
-                for (c, u) in self.layout.column_unknown.iter().enumerate() {
-                    if matches!(u, Unknown::Length { .. }) && step[c] < -0.9 * x[c] {
-                        alpha = alpha.min(-0.9 * x[c] / step[c]);
-                    }
-                }
+                let alpha = self.length_step_limit(&x, &step);
                 let mut next: Vec<f64> = x.iter().zip(&step).map(|(a, d)| a + alpha * d).collect();
                 self.project(&mut next);
                 if let Ok(t) = self.evaluate(&next, Some(spare)) {
@@ -1037,36 +1024,43 @@ impl Equilibrium {
             self.jacobian.factor().ok()?;
         }
         self.jacobian.solve(&mut rhs).ok()?;
-        let mut alpha: f64 = 1.0;
-        for (c, u) in self.layout.column_unknown.iter().enumerate() {
-            if matches!(u, Unknown::Length { .. }) && rhs[c] < -0.9 * x[c] {
-                alpha = alpha.min(-0.9 * x[c] / rhs[c]);
-            }
-        }
+        let alpha = self.length_step_limit(x, &rhs);
         let mut predicted: Vec<f64> = x.iter().zip(&rhs).map(|(a, d)| a + alpha * d).collect();
         self.project(&mut predicted);
         Some(predicted)
+    }
+
+    /// The largest fraction of `step` from `x` that keeps every iterated length positive: at
+    /// most a tenfold shrink per step (1 if no length shrinks that much).
+    fn length_step_limit(&self, x: &[f64], step: &[f64]) -> f64 {
+        let mut alpha: f64 = 1.0;
+        for (c, u) in self.layout.column_unknown.iter().enumerate() {
+            if matches!(u, Unknown::Length { .. }) && step[c] < -0.9 * x[c] {
+                alpha = alpha.min(-0.9 * x[c] / step[c]);
+            }
+        }
+        alpha
     }
 
     /// [`project`](Self::project) for the nodes within [`NEAR_SEABED`] of the depth above the
     /// seabed at `x` (the line search's projection).
     fn project_near(&self, x: &[f64], trial: &mut [f64]) {
         let depth = self.system.environment.depth;
-        let near = -depth + NEAR_SEABED * depth;
-        for &c in &self.contact_columns {
-            if x[c] <= near && trial[c] < -depth {
-                trial[c] = -depth;
-            }
-        }
+        self.project_where(trial, |c| x[c] <= -depth + NEAR_SEABED * depth);
     }
 
     /// Keeps the nodes with seabed contact at or above the seabed: the projection of a Newton
     /// trial onto z >= -depth (a node that would pass below the seabed lands on it, where
     /// [`contact`](Self::contact) decides whether it rests or lifts off).
     fn project(&self, x: &mut [f64]) {
+        self.project_where(x, |_| true);
+    }
+
+    /// Puts the contact columns `c` of `x` for which `chosen(c)` on the seabed where below it.
+    fn project_where(&self, x: &mut [f64], chosen: impl Fn(usize) -> bool) {
         let seabed = -self.system.environment.depth;
         for &c in &self.contact_columns {
-            if x[c] < seabed {
+            if x[c] < seabed && chosen(c) {
                 x[c] = seabed;
             }
         }
