@@ -17,6 +17,7 @@
 //! ```
 
 pub mod banded;
+pub mod body;
 pub mod catenary;
 pub mod deck;
 pub mod element;

@@ -3,6 +3,7 @@
 //! balance, paper Eq. 16, of every node axis whose external force is given).
 #![allow(non_snake_case)]
 
+use crate::body::{default_bodies, Body};
 use crate::catenary::LineProperties;
 use crate::deck::{self, Deck, Height, NodeKind, Value};
 
@@ -206,6 +207,10 @@ pub struct System {
     /// The outer solve's equations, in a fixed order.
     pub equations: Vec<Equation>,
     pub settings: SolverSettings,
+    /// The rigid bodies the Vessel nodes belong to (each Vessel node to exactly one), in deck
+    /// order: the deck's BODIES, or one body (id 1, reference point at the origin) with all
+    /// Vessel nodes; none without Vessel nodes.
+    pub bodies: Vec<Body>,
 }
 
 /// Relative distance within which a node counts as lying on the seabed [-].
@@ -285,7 +290,24 @@ impl System {
             });
         }
         let (unknowns, equations) = unknowns_and_equations(&nodes, &elements);
+        let bodies = if deck.bodies.is_empty() {
+            default_bodies(
+                (0..nodes.len())
+                    .filter(|&i| nodes[i].kind == NodeKind::Vessel)
+                    .collect(),
+            )
+        } else {
+            deck.bodies
+                .iter()
+                .map(|b| Body {
+                    id: b.id.clone(),
+                    reference: b.reference,
+                    nodes: b.nodes.clone(),
+                })
+                .collect()
+        };
         let system = System {
+            bodies,
             environment: env,
             nodes,
             elements,

@@ -256,12 +256,16 @@ impl Builder {
                 }
             }
         }
+        let vessels = (0..self.nodes.len())
+            .filter(|&i| self.nodes[i].kind == crate::deck::NodeKind::Vessel)
+            .collect();
         System {
             environment: Environment {
                 depth: self.depth,
                 rho: 1025.0,
                 g: 9.81,
             },
+            bodies: crate::body::default_bodies(vessels),
             nodes: self.nodes,
             elements: self.elements,
             unknowns,

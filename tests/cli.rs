@@ -2,7 +2,7 @@
 use serde_json::Value;
 use std::process::Command;
 
-fn msqs(args: &[&str]) -> (i32, String, String) {
+pub(crate) fn msqs(args: &[&str]) -> (i32, String, String) {
     let out = Command::new(env!("CARGO_BIN_EXE_msqs"))
         .args(args)
         .output()

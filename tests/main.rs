@@ -1,4 +1,5 @@
 //! The integration tests: one binary, one module per subject.
+mod bodies;
 mod cli;
 mod contact;
 mod element_properties;

@@ -5,11 +5,12 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use clap::Args;
+use msqs::body::{body_loads, place_bodies, CoupledStiffness};
 use msqs::catenary::{profile_point, LineProperties};
-use msqs::deck::{self, NodeKind};
+use msqs::deck::{self, BodyId, NodeKind};
 use msqs::equilibrium::{ElementState, Equilibrium, Solution};
 use msqs::model::{EnvironmentSettings, System};
-use msqs::stiffness::{body_load, body_stiffness, NodeStiffness};
+use msqs::stiffness::NodeStiffness;
 use msqs::vessel::Pose;
 use serde::ser::SerializeSeq;
 use serde::Serialize;
@@ -44,12 +45,18 @@ pub struct SolveArgs {
     deck: PathBuf,
     #[command(flatten)]
     environment: EnvironmentArgs,
-    /// Displace the Vessel nodes as one rigid body about the origin: x,y,z [m] and roll,pitch,yaw
-    /// [deg]. A vessel point p (deck coordinates) goes to (x, y, z) + R p with
-    /// R = Rz(yaw) Ry(pitch) Rx(roll): roll about x first, then pitch about y, then yaw about z,
-    /// about fixed global axes.
-    #[arg(long, value_name = "x,y,z,roll,pitch,yaw", allow_hyphen_values = true)]
-    pose: Option<String>,
+    /// Move a body: `ID=x,y,z,roll,pitch,yaw` (repeatable, one per body; ID as in the deck's
+    /// BODIES), or a bare `x,y,z,roll,pitch,yaw` for a deck with one body: x,y,z [m] and
+    /// roll,pitch,yaw [deg], the body's displacement from the deck. A vessel point p (deck
+    /// coordinates) goes to c + (x, y, z) + R (p - c), c the body's reference point (the origin
+    /// without BODIES), R = Rz(yaw) Ry(pitch) Rx(roll): roll about x first, then pitch about
+    /// y, then yaw about z, about fixed global axes.
+    #[arg(
+        long,
+        value_name = "[ID=]x,y,z,roll,pitch,yaw",
+        allow_hyphen_values = true
+    )]
+    pose: Vec<String>,
     /// Print JSON instead of tables.
     #[arg(long)]
     json: bool,
@@ -61,10 +68,10 @@ pub struct SolveArgs {
     /// Add N points (s, x, y, z, T) of each element's profile in global coordinates (N >= 2).
     #[arg(long, value_name = "N", allow_hyphen_values = true)]
     profile: Option<usize>,
-    /// Print the linearised stiffness at the solution: `body` (the default) the 6x6 K_body of
-    /// the Vessel nodes moving as one rigid body, `nodes` also the 3n x 3n K_nodes. K = -dF/dq,
-    /// F the mooring load on the vessel, moments about the displaced reference point (the
-    /// --pose translation), rotations as small rotations about the global axes.
+    /// Print the linearised stiffness at the solution: `body` (the default) the 6M x 6M coupled
+    /// K_body of the M bodies (6x6 for one), `nodes` also the 3n x 3n K_nodes of the Vessel
+    /// nodes. K = -dF/dq, F each body's mooring load, moments about its displaced reference
+    /// point, rotations as small rotations about the global axes.
     #[arg(long, num_args = 0..=1, default_missing_value = "body", value_name = "body|nodes",
           value_parser = ["body", "nodes"])]
     stiffness: Option<String>,
@@ -184,6 +191,57 @@ impl PlotFormat {
     }
 }
 
+/// Each body's pose from the `--pose` arguments (zero for a body not named).
+fn parse_poses(args: &[String], system: &System) -> Result<Vec<Pose>, String> {
+    let bodies = &system.bodies;
+    let mut poses = vec![Pose::default(); bodies.len()];
+    let mut given: Vec<Option<&str>> = vec![None; bodies.len()];
+    for arg in args {
+        let (index, values) =
+            match arg.split_once('=') {
+                Some((id, values)) => {
+                    let id = id.trim();
+                    let found =
+                        BodyId::parse(id).and_then(|id| bodies.iter().position(|b| b.id == id));
+                    let Some(index) = found else {
+                        let ids: Vec<String> = bodies.iter().map(|b| b.id.to_string()).collect();
+                        return Err(format!(
+                            "--pose {arg:?}: the deck has no body {id:?} (its bodies: {})",
+                            if ids.is_empty() {
+                                "none".to_string()
+                            } else {
+                                ids.join(", ")
+                            }
+                        ));
+                    };
+                    (index, values)
+                }
+                None if bodies.len() == 1 => (0, arg.as_str()),
+                None if bodies.is_empty() => {
+                    return Err(format!(
+                        "--pose {arg:?}: the deck has no Vessel nodes to move"
+                    ))
+                }
+                None => {
+                    return Err(format!(
+                    "--pose {arg:?}: the deck has {} bodies; say which one: --pose ID=x,y,z,roll,\
+                     pitch,yaw (ids: {})",
+                    bodies.len(),
+                    bodies.iter().map(|b| b.id.to_string()).collect::<Vec<_>>().join(", ")
+                ))
+                }
+            };
+        if let Some(earlier) = given[index].replace(arg) {
+            return Err(format!(
+                "--pose: body {} is moved twice ({earlier:?} and {arg:?})",
+                bodies[index].id
+            ));
+        }
+        poses[index] = parse_pose(values)?;
+    }
+    Ok(poses)
+}
+
 /// Parses `x,y,z,roll,pitch,yaw` (angles in degrees).
 fn parse_pose(text: &str) -> Result<Pose, String> {
     let values: Vec<f64> = text
@@ -209,8 +267,8 @@ pub fn run(args: &SolveArgs) -> Result<ExitCode, String> {
         .as_deref()
         .map(|path| PlotFormat::of(path).map(|format| (path, format)))
         .transpose()?;
-    let pose = args.pose.as_deref().map(parse_pose).transpose()?;
     let mut system = load(&args.deck, &args.environment)?;
+    let poses = parse_poses(&args.pose, &system)?;
     if let Some(t) = args.tolerance {
         if !(t > 0.0 && t < 1.0) {
             return Err(format!("--tolerance must be in (0, 1), got {t}"));
@@ -220,14 +278,14 @@ pub fn run(args: &SolveArgs) -> Result<ExitCode, String> {
     if let Some(n) = args.max_iterations {
         system.settings.max_iterations = n.max(1);
     }
-    let vessels = system.vessel_nodes();
+    let references: Vec<[f64; 3]> = system
+        .bodies
+        .iter()
+        .zip(&poses)
+        .map(|(b, p)| b.reference_at(p))
+        .collect();
     let mut equilibrium = Equilibrium::new(system);
-    if let Some(pose) = pose {
-        for &i in &vessels {
-            let p = pose.apply(equilibrium.system().nodes[i].position);
-            equilibrium.set_position(i, p).map_err(|e| e.to_string())?;
-        }
-    }
+    place_bodies(&mut equilibrium, &poses).map_err(|e| e.to_string())?;
     let solution = match equilibrium.solve() {
         Ok(s) => s,
         Err(e) => {
@@ -235,30 +293,35 @@ pub fn run(args: &SolveArgs) -> Result<ExitCode, String> {
             return Ok(ExitCode::from(1));
         }
     };
+    let loads = body_loads(&solution, equilibrium.system(), &references);
     let stiffness = match &args.stiffness {
         None => None,
         Some(which) => {
-            let vessels = equilibrium.system().vessel_nodes();
-            if vessels.is_empty() {
+            if equilibrium.system().bodies.is_empty() {
                 return Err(format!(
                     "{}: --stiffness needs Vessel nodes; this deck has none",
                     args.deck.display()
                 ));
             }
-            let k = match equilibrium.vessel_stiffness(&solution) {
+            let body = match equilibrium.coupled_stiffness(&solution, &references) {
                 Ok(k) => k,
                 Err(e) => {
                     eprintln!("msqs: {}: stiffness: {e}", args.deck.display());
                     return Ok(ExitCode::from(1));
                 }
             };
-            let reference = pose.map(|p| p.translation).unwrap_or([0.0; 3]);
-            let system = equilibrium.system();
-            Some(Stiffness {
-                body: body_stiffness(&k, &solution, system, reference),
-                load: body_load(&solution, system, &vessels, reference),
-                nodes: (which == "nodes").then_some(k),
-            })
+            let nodes = if which == "nodes" {
+                match equilibrium.vessel_stiffness(&solution) {
+                    Ok(k) => Some(k),
+                    Err(e) => {
+                        eprintln!("msqs: {}: stiffness: {e}", args.deck.display());
+                        return Ok(ExitCode::from(1));
+                    }
+                }
+            } else {
+                None
+            };
+            Some(Stiffness { body, nodes })
         }
     };
     let system = equilibrium.system();
@@ -274,8 +337,21 @@ pub fn run(args: &SolveArgs) -> Result<ExitCode, String> {
     }
     if args.json {
         let mut out = solution_json(system, &solution, args.profile);
+        out.fields["bodies"] = json!(system
+            .bodies
+            .iter()
+            .zip(&references)
+            .zip(&loads)
+            .map(|((b, r), load)| json!({"id": body_id_json(&b.id), "reference": r, "load": load}))
+            .collect::<Vec<_>>());
+        if let [load] = loads.as_slice() {
+            out.fields["body_load"] = json!(load);
+        }
         if let Some(k) = &stiffness {
-            let mut block = json!({ "body": k.body });
+            let mut block = json!({
+                "body": k.body.dense(),
+                "body_ids": system.bodies.iter().map(|b| body_id_json(&b.id)).collect::<Vec<_>>(),
+            });
             if let Some(nodes) = &k.nodes {
                 block["nodes"] = json!(nodes.matrix);
                 block["node_ids"] = json!(nodes
@@ -285,11 +361,11 @@ pub fn run(args: &SolveArgs) -> Result<ExitCode, String> {
                     .collect::<Vec<_>>());
             }
             out.fields["stiffness"] = block;
-            out.fields["body_load"] = json!(k.load);
         }
         super::output::json(&out);
     } else {
         print_tables(system, &solution, args.profile);
+        print_loads(system, &references, &loads);
         if let Some(k) = &stiffness {
             print_stiffness(system, k);
         }
@@ -299,39 +375,88 @@ pub fn run(args: &SolveArgs) -> Result<ExitCode, String> {
 
 /// The stiffness at a solution, for printing.
 struct Stiffness {
-    body: [[f64; 6]; 6],
-    load: [f64; 6],
+    body: CoupledStiffness,
     nodes: Option<NodeStiffness>,
 }
 
-fn print_stiffness(system: &System, k: &Stiffness) {
-    outln!();
-    let names = ["x", "y", "z", "roll", "pitch", "yaw"];
-    outln!(
-        "body load on the vessel (moments about the reference point): Fx {:.1} N, Fy {:.1} N, \
-         Fz {:.1} N, Mx {:.1} N m, My {:.1} N m, Mz {:.1} N m",
-        k.load[0],
-        k.load[1],
-        k.load[2],
-        k.load[3],
-        k.load[4],
-        k.load[5]
-    );
-    outln!(
-        "K_body = -d(load)/d(x, y, z, small rotations about the global x, y, z axes at the \
-         pose) [N/m, N/rad, N m/m, N m/rad]:"
-    );
-    out!("  {:>6}", "");
-    for n in names {
-        out!(" {n:>13}");
+/// JSON of a body id: a number as a number, a name as a string.
+fn body_id_json(id: &BodyId) -> Value {
+    match id {
+        BodyId::Number(n) => json!(n),
+        BodyId::Name(s) => json!(s),
+    }
+}
+
+/// Each body's mooring load (text output).
+fn print_loads(system: &System, references: &[[f64; 3]], loads: &[[f64; 6]]) {
+    if system.bodies.is_empty() {
+        return;
     }
     outln!();
-    for (i, row) in k.body.iter().enumerate() {
-        out!("  {:>6}", names[i]);
-        for v in row {
-            out!(" {v:>13.5e}");
+    outln!("mooring load on each body, moments about its displaced reference point [N, N m]:");
+    outln!(
+        "  {:>6} {:>10} {:>10} {:>10} {:>13} {:>13} {:>13} {:>13} {:>13} {:>13}",
+        "body",
+        "ref x",
+        "ref y",
+        "ref z",
+        "Fx",
+        "Fy",
+        "Fz",
+        "Mx",
+        "My",
+        "Mz"
+    );
+    for ((b, r), l) in system.bodies.iter().zip(references).zip(loads) {
+        outln!(
+            "  {:>6} {:>10.3} {:>10.3} {:>10.3} {:>13.1} {:>13.1} {:>13.1} {:>13.1} {:>13.1} \
+             {:>13.1}",
+            b.id.to_string(),
+            r[0],
+            r[1],
+            r[2],
+            l[0],
+            l[1],
+            l[2],
+            l[3],
+            l[4],
+            l[5]
+        );
+    }
+}
+
+fn print_stiffness(system: &System, k: &Stiffness) {
+    let names = ["x", "y", "z", "roll", "pitch", "yaw"];
+    outln!();
+    outln!(
+        "K_body = -d(load)/d(x, y, z, small rotations about the global x, y, z axes at the \
+         pose) [N/m, N/rad, N m/m, N m/rad]{}:",
+        if system.bodies.len() > 1 {
+            ", the non-zero 6x6 blocks (rows: the load of the first body, columns: the pose \
+             of the second)"
+        } else {
+            ""
         }
-        outln!();
+    );
+    let bodies = &system.bodies;
+    for (i, cols) in k.body.coupled.iter().enumerate() {
+        for (&j, block) in cols.iter().zip(&k.body.blocks[i]) {
+            if bodies.len() > 1 {
+                outln!("  block body {} / body {}:", bodies[i].id, bodies[j].id);
+            }
+            out!("  {:>6}", "");
+            for n in names {
+                out!(" {n:>13}");
+            }
+            outln!();
+            for (r, name) in names.iter().enumerate() {
+                out!("  {name:>6}");
+                for c in 0..6 {
+                    out!(" {:>13.5e}", block[(r, c)]);
+                }
+                outln!();
+            }
+        }
     }
     if let Some(nodes) = &k.nodes {
         outln!("K_nodes = -dF/dx of the Vessel nodes [N/m] (rows and columns: node axis):");

@@ -103,22 +103,25 @@ pub(crate) fn height(token: &Token, what: &str) -> Result<Height, DeckError> {
     })
 }
 
-/// The four sections of a deck.
+/// The sections of a deck (BODIES is msqs's extension, optional).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub(crate) enum Section {
     LineDictionary,
     NodeProperties,
     LineProperties,
     SolverOptions,
+    /// msqs's extension: which Vessel nodes belong to which rigid body.
+    Bodies,
 }
 
 impl Section {
     /// All sections, in deck order.
-    pub const ALL: [Section; 4] = [
+    pub const ALL: [Section; 5] = [
         Section::LineDictionary,
         Section::NodeProperties,
         Section::LineProperties,
         Section::SolverOptions,
+        Section::Bodies,
     ];
 
     /// The title as it appears in the header line.
@@ -128,6 +131,7 @@ impl Section {
             Section::NodeProperties => "NODE PROPERTIES",
             Section::LineProperties => "LINE PROPERTIES",
             Section::SolverOptions => "SOLVER OPTIONS",
+            Section::Bodies => "BODIES",
         }
     }
 }

@@ -7,6 +7,9 @@
 //! starting with `!` or `--` (other than section headers) are skipped. Words are separated by
 //! any white space.
 //!
+//! msqs adds an optional fifth section, BODIES (`Body X Y Z Nodes`): which Vessel nodes move
+//! together as which rigid body, about which reference point (see `bodies.rs`).
+//!
 //! The format is told by the LINE DICTIONARY header: `LineType Diam RhoInAir E CB` is the
 //! paper's (Masciola et al. 2013, Fig. 4), `LineType Diam MassDenInAir EA CB [CIntDamp Ca Cdn
 //! Cdt]` is MAP++'s (OpenFAST). The other three sections are read the same way in both, with
@@ -18,6 +21,7 @@
 //! Errors point at a line, column and token ([`DeckError`]); things accepted but ignored
 //! come back as [`DeckWarning`]s.
 
+mod bodies;
 mod dictionary;
 mod error;
 mod lex;
@@ -33,8 +37,8 @@ mod tests;
 
 pub use error::{DeckError, DeckWarning};
 pub use types::{
-    Deck, DeckFormat, Height, Line, LineType, Material, Node, NodeKind, RawOption, SolverOptions,
-    Value,
+    BodyId, BodyRow, Deck, DeckFormat, Height, Line, LineType, Material, Node, NodeKind, RawOption,
+    SolverOptions, Value,
 };
 
 use lex::{is_comment, is_units_row, section_header, Row, Section};
@@ -106,6 +110,7 @@ pub fn parse(text: &str) -> Result<Parsed, DeckError> {
     let node_table = require(take(Section::NodeProperties), Section::NodeProperties)?;
     let line_table = require(take(Section::LineProperties), Section::LineProperties)?;
     let solver = take(Section::SolverOptions);
+    let body_table = take(Section::Bodies);
 
     let mut warnings = Vec::new();
     let (format, line_types) = dictionary::parse(&dictionary)?;
@@ -113,6 +118,10 @@ pub fn parse(text: &str) -> Result<Parsed, DeckError> {
     let nodes = nodes::parse(&node_table, !options.repeat_angles_deg.is_empty())?;
     let lines = lines::parse(&line_table, &line_types, nodes.len(), &mut warnings)?;
     check_expanded_size(solver.as_ref(), &options, nodes.len(), lines.len())?;
+    let bodies = match &body_table {
+        Some(table) => bodies::parse(table, &nodes)?,
+        None => Vec::new(),
+    };
     warnings.sort_by_key(|w| (w.line, w.column));
 
     Ok(Parsed {
@@ -122,6 +131,7 @@ pub fn parse(text: &str) -> Result<Parsed, DeckError> {
             nodes,
             lines,
             options,
+            bodies,
         },
         warnings,
     })

@@ -7,7 +7,8 @@ impl Deck {
     /// every node and line, rotated about the global z axis. Copies keep the kind, M, B, z
     /// (fixed, iterated or `depth`), line type, length and flags; ids continue the numbering
     /// (original nodes 1..n, first copy n+1..2n, ...), and copied lines join the copied
-    /// nodes. The result has no repeat angles left, so expanding it again changes nothing.
+    /// nodes, and a copied Vessel node belongs to its original's body (BODIES). The result has
+    /// no repeat angles left, so expanding it again changes nothing.
     ///
     /// Sense of rotation: MAP++'s (`expand_node_position_z` in mapinit.c),
     /// x' = x·cos a + y·sin a, y' = −x·sin a + y·cos a, i.e. clockwise seen from above, so
@@ -41,6 +42,11 @@ impl Deck {
                 copy.anchor = line.anchor + offset;
                 copy.fairlead = line.fairlead + offset;
                 out.lines.push(copy);
+            }
+            // A copy of a Vessel node moves with its original's body.
+            for (body, original) in out.bodies.iter_mut().zip(&self.bodies) {
+                body.nodes
+                    .extend(original.nodes.iter().map(|&node| node + offset));
             }
         }
         out

@@ -261,4 +261,54 @@ pub struct Deck {
     pub lines: Vec<Line>,
     /// SOLVER OPTIONS.
     pub options: SolverOptions,
+    /// The BODIES section (msqs's extension), in deck order; empty when the deck has none
+    /// (then all Vessel nodes are one body, id 1, reference point at the origin).
+    pub bodies: Vec<BodyRow>,
+}
+
+/// A rigid body's id as the deck writes it: a number or a name.
+#[derive(Debug, Clone, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum BodyId {
+    /// A positive integer, e.g. `3`.
+    Number(u64),
+    /// A name `[A-Za-z_][A-Za-z0-9_]*`, e.g. `north` (case-sensitive).
+    Name(String),
+}
+
+impl std::fmt::Display for BodyId {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            BodyId::Number(n) => write!(f, "{n}"),
+            BodyId::Name(s) => f.write_str(s),
+        }
+    }
+}
+
+impl BodyId {
+    /// Reads an id as written: digits are a number, `[A-Za-z_][A-Za-z0-9_]*` a name.
+    pub fn parse(text: &str) -> Option<BodyId> {
+        if !text.is_empty() && text.bytes().all(|b| b.is_ascii_digit()) {
+            return text.parse().ok().filter(|&n| n > 0).map(BodyId::Number);
+        }
+        let mut bytes = text.bytes();
+        let first = bytes.next()?;
+        (first.is_ascii_alphabetic() || first == b'_')
+            .then_some(())
+            .filter(|_| bytes.all(|b| b.is_ascii_alphanumeric() || b == b'_'))
+            .map(|_| BodyId::Name(text.to_string()))
+    }
+}
+
+/// One row of BODIES: a rigid body, its reference point and its Vessel nodes.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BodyRow {
+    /// The body's id.
+    pub id: BodyId,
+    /// The reference point at zero pose, global coordinates [m]: the body rotates about it
+    /// and its moments are taken about it (displaced with the body).
+    pub reference: [f64; 3],
+    /// Indices into `Deck::nodes` of its Vessel nodes, in the order written.
+    pub nodes: Vec<usize>,
+    /// 1-based deck line.
+    pub line: usize,
 }
