@@ -158,17 +158,20 @@ fn get(i: &mut Instance, index: usize) -> f64 {
 /// The scale an input or parameter is moved against.
 fn scale_of(v: &Variable, value: f64, depth: f64) -> f64 {
     match v.binding {
-        Binding::Pose { dof } if dof >= 3 => 1.0,
+        Binding::Pose { dof } if dof % 6 >= 3 => 1.0,
         Binding::Depth | Binding::Rho | Binding::Gravity | Binding::Length { .. } => value.abs(),
         _ => depth,
     }
 }
 
-/// Moves the inputs off the deck's pose, so that nothing is symmetric by accident.
+/// Moves the inputs off the deck's pose, so that nothing is symmetric by accident (each body
+/// of a multi-body deck by a different amount).
 fn move_off_zero(i: &mut Instance, table: &[Variable]) {
     for (k, v) in table.iter().enumerate() {
         let delta = match v.binding {
-            Binding::Pose { dof } => [6.0, -2.5, 0.4, 0.02, -0.03, 0.05][dof],
+            Binding::Pose { dof } => {
+                [6.0, -2.5, 0.4, 0.02, -0.03, 0.05][dof % 6] * (1.0 - 0.4 * (dof / 6) as f64)
+            }
             Binding::VesselPosition { node, axis } => [5.0, -2.0, 0.3][axis] + 0.1 * node as f64,
             _ => continue,
         };
@@ -387,8 +390,16 @@ fn directional_derivative_refuses_discrete_outputs() {
 #[test]
 fn model_structure_matches_perturbations() {
     for case in cases() {
+        check_structure(&case, 1e-3);
+    }
+}
+
+/// The check of `model_structure_matches_perturbations` for one case; depth, rho and g moved
+/// by `environment_step` of their value (1e-3 like the rest, or more to see a weak coupling).
+fn check_structure(case: &Case, environment_step: f64) {
+    {
         let label = format!("{} {:?}", case.deck, case.mode);
-        let (i, table, _) = instance(&case);
+        let (i, table, _) = instance(case);
         let mut i = tight(i);
         let deck = msqs::deck::parse(&deck_text(case.deck)).unwrap().deck;
         let options = BuildOptions {
@@ -417,11 +428,26 @@ fn model_structure_matches_perturbations() {
             let scales = unit_scales(&table, &real_outputs, &base);
             let x = get(i, known);
             let depth = get(i, 0);
-            let h = 1e-3 * scale_of(&table[known], x, depth);
+            let step = match table[known].binding {
+                Binding::Depth | Binding::Rho | Binding::Gravity => environment_step,
+                _ => 1e-3,
+            };
+            let h = step * scale_of(&table[known], x, depth);
             let saved = i.snapshot();
             set(i, known, x + h);
             let moved = read(i, &real_outputs);
             i.restore(&saved).unwrap();
+            // Each element's L_B at the base: whether it lies on the seabed here.
+            let lays = |element: usize| {
+                real_outputs.iter().zip(&base).any(|(&p, &value)| {
+                    table[p].binding
+                        == Binding::Line {
+                            element,
+                            quantity: variables::LineQuantity::LayLength,
+                        }
+                        && value > 0.0
+                })
+            };
             for (n, &o) in real_outputs.iter().enumerate() {
                 let d = deps.iter().find(|d| d.output == o).unwrap();
                 let declared =
@@ -432,14 +458,23 @@ fn model_structure_matches_perturbations() {
                 let what = format!("{label}: {} on {}", table[o].name, table[known].name);
                 if declared {
                     // A declared dependency may be zero here for a reason of the regime:
-                    // L_B of a line off the seabed, a suspended line's L_B, solver.residual.
-                    let may_be_zero = matches!(
-                        table[o].binding,
-                        Binding::Line {
-                            quantity: variables::LineQuantity::LayLength,
-                            ..
-                        } | Binding::Residual
-                    ) || size <= 1e-10 * scale; // zero up to rounding at this pose (symmetry)
+                    // L_B of a line off the seabed, a suspended line's L_B, solver.residual;
+                    // the depth where no line of the output's groups (their lengths among
+                    // its parameters) lies on the seabed at this pose.
+                    let off_seabed = table[known].binding == Binding::Depth
+                        && d.parameters.iter().all(|&p| match table[p].binding {
+                            Binding::Length { element } => !lays(element),
+                            _ => true,
+                        });
+                    let may_be_zero = off_seabed
+                        || matches!(
+                            table[o].binding,
+                            Binding::Line {
+                                quantity: variables::LineQuantity::LayLength,
+                                ..
+                            } | Binding::Residual
+                        )
+                        || size <= 1e-10 * scale; // zero up to rounding at this pose (symmetry)
                     assert!(
                         may_be_zero || change > 1e-12 * scale,
                         "{what}: declared, but moved only {change:e} (of {size:e}, scale {scale:e})"
@@ -467,7 +502,7 @@ fn model_structure_matches_perturbations() {
             check(&mut i, k, false);
         }
         // InitialUnknowns: inputs and parameters, in initialization mode.
-        let mut i = tight(instance(&case).0);
+        let mut i = tight(instance(case).0);
         i.setup_experiment(0.0).unwrap();
         i.enter_initialization_mode().unwrap();
         move_off_zero(&mut i, &table);
@@ -661,4 +696,292 @@ fn a_deck_that_is_not_utf8_is_located_at_instantiation() {
             && err.contains("\\xb0"),
         "{err}"
     );
+}
+
+// ---- several bodies (tests/data/decks/three_bodies.map: bodies 1, 2 and east) ----------------
+
+const THREE_BODIES: Case = Case {
+    deck: "three_bodies.map",
+    depth: None,
+    g: None,
+    mode: InputMode::Pose,
+};
+
+const POSE_DOFS: [&str; 6] = ["x", "y", "z", "roll", "pitch", "yaw"];
+const LOAD_DOFS: [&str; 6] = ["Fx", "Fy", "Fz", "Mx", "My", "Mz"];
+
+fn names(table: &[Variable], causality: Causality) -> Vec<String> {
+    table
+        .iter()
+        .filter(|v| v.causality == causality)
+        .map(|v| v.name.clone())
+        .collect()
+}
+
+/// Per body, its pose inputs (`platform[1].x`, `platform.east.x`), its loads and reference
+/// point; the stiffness outputs only for the coupled pairs (1-2, 2-east and the diagonal), by
+/// their indices into the stacked 18 x 18 matrix.
+#[test]
+fn several_bodies_have_their_own_variables() {
+    let (_, table, _) = instance(&THREE_BODIES);
+    let prefixes = ["platform[1]", "platform[2]", "platform.east"];
+    let inputs: Vec<String> = prefixes
+        .iter()
+        .flat_map(|p| POSE_DOFS.map(|d| format!("{p}.{d}")))
+        .collect();
+    assert_eq!(names(&table, Causality::Input), inputs);
+    let parameters = names(&table, Causality::Parameter);
+    for (p, x) in prefixes.iter().zip([0.0, 600.0, 1200.0]) {
+        for (a, start) in ["x", "y", "z"].iter().zip([x, 0.0, 0.0]) {
+            let name = format!("{p}.reference.{a}");
+            let v = table.iter().find(|v| v.name == name).unwrap();
+            assert_eq!(v.start, Some(start), "{name}");
+            assert!(parameters.contains(&name));
+        }
+    }
+    let outputs = names(&table, Causality::Output);
+    for p in prefixes {
+        for d in LOAD_DOFS {
+            assert!(outputs.contains(&format!("{p}.{d}")), "{p}.{d}");
+        }
+    }
+    assert!(!outputs.iter().any(|n| n.starts_with("platform.F")));
+    // The stored blocks: (1,1) (1,2) (2,1) (2,2) (2,east) (east,2) (east,east).
+    let mut blocks = std::collections::BTreeSet::new();
+    let mut count = 0;
+    for v in &table {
+        if let Binding::Stiffness { row, col } = v.binding {
+            assert_eq!(v.name, format!("K[{},{}]", row + 1, col + 1));
+            blocks.insert((row / 6, col / 6));
+            count += 1;
+        }
+    }
+    let expected: std::collections::BTreeSet<(usize, usize)> =
+        [(0, 0), (0, 1), (1, 0), (1, 1), (1, 2), (2, 1), (2, 2)].into();
+    assert_eq!(blocks, expected);
+    assert_eq!(count, 7 * 36);
+    let unit = |name: &str| table.iter().find(|v| v.name == name).unwrap().unit;
+    assert_eq!(unit("K[7,1]"), "N/m");
+    assert_eq!(unit("K[10,13]"), "N");
+    assert_eq!(unit("K[7,16]"), "N/rad");
+    assert_eq!(unit("K[18,18]"), "N.m/rad");
+    assert!(!table
+        .iter()
+        .any(|v| v.name == "K[1,13]" || v.name == "K[13,1]"));
+    // A one-body deck keeps the single-platform names.
+    let (_, oc3, _) = instance(&OC3_POSE);
+    let oc3_inputs = names(&oc3, Causality::Input);
+    assert_eq!(
+        oc3_inputs,
+        POSE_DOFS.map(|d| format!("platform.{d}")).to_vec()
+    );
+}
+
+/// ModelStructure: body 1's loads do not depend on east's pose (they are not coupled), body
+/// 2's on all three, K(1,2) on bodies 1 and 2 only; and every pair against perturbations.
+#[test]
+fn several_bodies_model_structure_is_exact() {
+    let (_, table, _) = instance(&THREE_BODIES);
+    let deck = msqs::deck::parse(&deck_text(THREE_BODIES.deck))
+        .unwrap()
+        .deck;
+    let options = BuildOptions {
+        input_mode: InputMode::Pose,
+        depth: None,
+        rho: None,
+        g: None,
+        deck_file: THREE_BODIES.deck.to_string(),
+    };
+    let system = build_system(&deck, &options).unwrap();
+    let deps = structure::dependencies(&system, InputMode::Pose, &table);
+    let index = |name: &str| table.iter().position(|v| v.name == name).unwrap();
+    let inputs_of = |name: &str| -> Vec<String> {
+        let o = index(name);
+        let d = deps.iter().find(|d| d.output == o).unwrap();
+        d.inputs.iter().map(|&i| table[i].name.clone()).collect()
+    };
+    let body_inputs = |prefixes: &[&str]| -> Vec<String> {
+        prefixes
+            .iter()
+            .flat_map(|p| POSE_DOFS.map(|d| format!("{p}.{d}")))
+            .collect()
+    };
+    assert_eq!(
+        inputs_of("platform[1].Fx"),
+        body_inputs(&["platform[1]", "platform[2]"])
+    );
+    assert_eq!(
+        inputs_of("platform[2].Mz"),
+        body_inputs(&["platform[1]", "platform[2]", "platform.east"])
+    );
+    assert_eq!(
+        inputs_of("platform.east.Fy"),
+        body_inputs(&["platform[2]", "platform.east"])
+    );
+    // K(1,2): line 7 alone; K(2,2): every line at body 2; K(2,east): the buoyed line.
+    assert_eq!(
+        inputs_of("K[1,7]"),
+        body_inputs(&["platform[1]", "platform[2]"])
+    );
+    assert_eq!(
+        inputs_of("K[7,7]"),
+        body_inputs(&["platform[1]", "platform[2]", "platform.east"])
+    );
+    assert_eq!(
+        inputs_of("K[8,13]"),
+        body_inputs(&["platform[2]", "platform.east"])
+    );
+    assert_eq!(inputs_of("line[1].T_fair"), body_inputs(&["platform[1]"]));
+    assert_eq!(
+        inputs_of("node[17].x"),
+        body_inputs(&["platform[2]", "platform.east"])
+    );
+    // g moves the buoy (node 17) sideways only through the lines' stretch: 1.7e-11 m for 1e-3
+    // of g, below the check's floor (1e-12 of the largest position, 900 m); 10 % shows it.
+    check_structure(&THREE_BODIES, 0.1);
+}
+
+/// Directional derivatives of every output with respect to every body's pose (and, in
+/// initialization mode, every parameter, the reference points too) against central
+/// differences of the FMU's own outputs.
+#[test]
+fn several_bodies_directional_derivatives_match_central_differences() {
+    let (i, table, _) = instance(&THREE_BODIES);
+    let mut i = tight(i);
+    initialize(&mut i);
+    move_off_zero(&mut i, &table);
+    let depth = get(&mut i, 0);
+    let inputs = indices(&table, |v| v.causality == Causality::Input);
+    assert_eq!(inputs.len(), 18);
+    let checked = check_derivatives("three_bodies inputs", &mut i, &table, &inputs, depth);
+    assert!(checked > 18 * 300, "{checked}");
+
+    let (i, table, _) = instance(&THREE_BODIES);
+    let mut i = tight(i);
+    i.setup_experiment(0.0).unwrap();
+    i.enter_initialization_mode().unwrap();
+    move_off_zero(&mut i, &table);
+    // The paper's format puts the anchors at the default depth: only the other parameters.
+    let parameters = indices(&table, |v| {
+        v.causality == Causality::Parameter
+            && v.kind == VarType::Real
+            && v.binding != Binding::Depth
+    });
+    check_derivatives(
+        "three_bodies parameters",
+        &mut i,
+        &table,
+        &parameters,
+        depth,
+    );
+}
+
+/// Steps with moved bodies give `msqs solve --pose ID=...`'s loads and tensions; a serialized
+/// state restores every body's pose bit for bit; a body that cannot be placed stops the run
+/// with the last good solution kept.
+#[test]
+fn several_bodies_step_as_msqs_solve() {
+    let (mut i, table, _) = instance(&THREE_BODIES);
+    initialize(&mut i);
+    let index = |name: &str| table.iter().position(|v| v.name == name).unwrap();
+    let poses: [(&str, &str, [f64; 6]); 2] = [
+        ("platform[1]", "1", [-3.0, 0.0, 0.0, 0.0, 1.0, 0.0]),
+        ("platform.east", "east", [2.0, 1.0, 0.5, 0.5, 0.0, 5.0]),
+    ];
+    for (prefix, _, q) in &poses {
+        for (d, name) in POSE_DOFS.iter().enumerate() {
+            let value = if d < 3 { q[d] } else { q[d].to_radians() };
+            set(&mut i, index(&format!("{prefix}.{name}")), value);
+        }
+    }
+    assert_eq!(i.do_step(0.0, 1.0).unwrap(), Status::Ok);
+    let path = format!(
+        "{}/tests/data/decks/three_bodies.map",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    let pose_args: Vec<String> = poses
+        .iter()
+        .map(|(_, id, q)| {
+            format!(
+                "{id}={}",
+                q.iter()
+                    .map(|x| format!("{x:?}"))
+                    .collect::<Vec<_>>()
+                    .join(",")
+            )
+        })
+        .collect();
+    let mut args = vec!["solve", path.as_str(), "--json"];
+    for a in &pose_args {
+        args.extend(["--pose", a.as_str()]);
+    }
+    let (code, out, err) = crate::cli::msqs(&args);
+    assert_eq!(code, 0, "{err}");
+    let cli: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let scale = cli["elements"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|e| e["T_fair"].as_f64().unwrap())
+        .fold(0.0, f64::max);
+    for (b, prefix) in ["platform[1]", "platform[2]", "platform.east"]
+        .iter()
+        .enumerate()
+    {
+        for (d, name) in LOAD_DOFS.iter().enumerate() {
+            let fmu = get(&mut i, index(&format!("{prefix}.{name}")));
+            let want = cli["bodies"][b]["load"][d].as_f64().unwrap();
+            let floor = if d < 3 {
+                1e-9 * scale
+            } else {
+                1e-9 * scale * 1200.0
+            };
+            assert!(
+                (fmu - want).abs() <= 1e-9 * want.abs() + floor,
+                "{prefix}.{name}: FMU {fmu} vs msqs solve {want}"
+            );
+        }
+    }
+    for e in cli["elements"].as_array().unwrap() {
+        let name = format!("line[{}].T_fair", e["id"]);
+        let (fmu, want) = (get(&mut i, index(&name)), e["T_fair"].as_f64().unwrap());
+        assert!((fmu - want).abs() <= 1e-9 * want + 1e-9 * scale, "{name}");
+    }
+
+    // A state with the bodies moved restores bit for bit, also into another instance.
+    let outputs = indices(&table, |v| v.is_continuous_output());
+    let before = read(&mut i, &outputs);
+    let bytes = state::serialize(&i.snapshot());
+    let (mut other, _, _) = instance(&THREE_BODIES);
+    other
+        .restore(&state::deserialize(&bytes, other.guid().to_string().as_str()).unwrap())
+        .unwrap();
+    assert_eq!(read(&mut other, &outputs), before);
+
+    // Body east below the seabed: stop, the last good solution kept, solver.ok false.
+    let t_fair = index("line[5].T_fair");
+    let good = get(&mut i, t_fair);
+    set(&mut i, index("platform.east.z"), -400.0);
+    let f = i.do_step(1.0, 1.0).unwrap_err();
+    assert_eq!(f.status, Status::Discard, "{}", f.message);
+    assert!(i.terminated());
+    assert_eq!(get(&mut i, t_fair), good);
+    assert!(!ok(&mut i, &table));
+    let saved = state::serialize(&i.snapshot());
+    set(&mut i, index("platform.east.z"), 0.5);
+    assert_eq!(i.do_step(1.0, 1.0).unwrap(), Status::Ok);
+    assert!(ok(&mut i, &table));
+    let back = get(&mut i, t_fair);
+    assert!((back - good).abs() <= 1e-9 * good, "{back} vs {good}");
+    // The failed state restores as it was saved: its inputs unsolvable (a read says so once,
+    // with a Warning), the good outputs kept.
+    i.restore(&state::deserialize(&saved, i.guid().to_string().as_str()).unwrap())
+        .unwrap();
+    let mut out = [0.0];
+    assert_eq!(
+        i.get_real(&[vr(t_fair)], &mut out).unwrap(),
+        Status::Warning
+    );
+    assert_eq!(out[0], good);
+    assert!(!ok(&mut i, &table));
 }

@@ -1,8 +1,9 @@
 //! fmi2GetDirectionalDerivative: d(unknowns)/d(knowns) . dv for every continuous output.
 //!
 //! With respect to the inputs the derivatives are analytic, by implicit differentiation of the
-//! converged equations (`stiffness.rs`): the vessel loads are -K_nodes dx, the platform loads
-//! -K_body (dt, dphi); the solved Connect coordinates and lengths move by du = -R_u^-1 R_x dx,
+//! converged equations (`stiffness.rs`, `body.rs`): the vessel loads are -K_nodes dx, body i's
+//! load -sum_j K_ij (dt_j, dphi_j) over the bodies j coupled to it (the coupled body stiffness's
+//! non-zero blocks; dphi_j the small global rotation of body j's Euler-angle rates); the solved Connect coordinates and lengths move by du = -R_u^-1 R_x dx,
 //! and each element's results follow from its end-force sensitivities
 //! (`ElementSolution::result_rates`). `K[i,j]` (a second derivative of the loads) and every
 //! output with respect to a parameter (in initialization mode: the unstretched lengths,
@@ -16,7 +17,7 @@
 //! central differences to 1e-5. A derivative whose re-solve fails (e.g. a depth that puts an
 //! anchor below the seabed: the derivative is one-sided there) is an error that says so.
 
-use super::instance::{euler_rate_axis, Failure, Instance, Phase, Status};
+use super::instance::{euler_rate_axis, Failure, Instance, Need, Phase, Status};
 use super::variables::{Binding, Causality, LineQuantity, VarType};
 use crate::catenary::LineProperties;
 
@@ -31,9 +32,9 @@ const TIGHT_TOLERANCE: f64 = 1e-13;
 struct Motion {
     /// d(x) of each vessel coordinate 3k + a (k in vessel-node order) [m].
     dx: Vec<f64>,
-    /// Translation and small rotation of the body (pose inputs) [m, rad].
-    dt: [f64; 3],
-    dphi: [f64; 3],
+    /// Per body, the translation and small rotation about the global axes (pose inputs)
+    /// [m, rad].
+    q: Vec<[f64; 6]>,
 }
 
 impl Instance {
@@ -110,7 +111,25 @@ impl Instance {
             unknowns.iter().partition(|i| is_stiffness(i));
         let mut rates = vec![0.0; self.variables.len()];
         if !inputs.is_empty() && !others.is_empty() {
-            self.linearize(F, true)?;
+            // Only what the unknowns need: the body loads the coupled body stiffness, the vessel
+            // loads K_nodes, the rest the node and length rates too.
+            let mut needs = Vec::new();
+            for &u in &others {
+                let need = match self.variables[u].binding {
+                    Binding::BodyLoad { .. } => Need::Bodies,
+                    Binding::VesselLoad { .. } => Need::Nodes,
+                    _ => Need::Rates,
+                };
+                if !needs.contains(&need) {
+                    needs.push(need);
+                }
+            }
+            if needs.contains(&Need::Rates) {
+                needs.retain(|n| *n != Need::Nodes);
+            }
+            for need in needs {
+                self.linearize(F, need)?;
+            }
             let motion = self.motion(&inputs);
             for &u in &others {
                 rates[u] += self.analytic_rate(u, &motion);
@@ -138,43 +157,48 @@ impl Instance {
 
     /// The vessel motion of the input direction `inputs` (variable index, dv).
     fn motion(&self, inputs: &[(usize, f64)]) -> Motion {
-        let l = self.linearization.as_ref().expect("linearized");
-        let vessels = &l.nodes.nodes;
+        let vessels = &self.index.vessel_nodes;
+        let mut slot = vec![usize::MAX; self.index.owner.len()];
+        for (k, &v) in vessels.iter().enumerate() {
+            slot[v] = k;
+        }
         let solution = self.solution.as_ref().expect("solved");
-        let (_, pose) = self.solved_pose;
-        let now = self.reference_now();
+        let now = self.references_now();
+        let bodies = &self.equilibrium.system().bodies;
         let mut m = Motion {
             dx: vec![0.0; 3 * vessels.len()],
-            dt: [0.0; 3],
-            dphi: [0.0; 3],
+            q: vec![[0.0; 6]; bodies.len()],
         };
         for &(index, dv) in inputs {
             match self.variables[index].binding {
                 Binding::VesselPosition { node, axis } => {
-                    let k = vessels.iter().position(|&v| v == node).expect("vessel");
-                    m.dx[3 * k + axis] += dv;
+                    m.dx[3 * slot[node] + axis] += dv;
                 }
-                Binding::Pose { dof } if dof < 3 => {
-                    m.dt[dof] += dv;
-                    for k in 0..vessels.len() {
-                        m.dx[3 * k + dof] += dv;
+                Binding::Pose { dof } if dof % 6 < 3 => {
+                    let (b, d) = (dof / 6, dof % 6);
+                    m.q[b][d] += dv;
+                    for &k in &bodies[b].nodes {
+                        m.dx[3 * slot[k] + d] += dv;
                     }
                 }
                 Binding::Pose { dof } => {
                     // dx_k = (E dq) x r_k: the Euler rate's global rotation axis.
-                    let w = euler_rate_axis(&pose, dof - 3);
+                    let (b, d) = (dof / 6, dof % 6);
+                    let (_, pose) = self.solved_poses[b];
+                    let w = euler_rate_axis(&pose, d - 3);
                     for (c, wc) in w.iter().enumerate() {
-                        m.dphi[c] += dv * wc;
+                        m.q[b][3 + c] += dv * wc;
                     }
-                    for (k, &v) in vessels.iter().enumerate() {
-                        let r = [0, 1, 2].map(|i| solution.positions[v][i] - now[i]);
+                    let c = now[b];
+                    for &k in &bodies[b].nodes {
+                        let r = [0, 1, 2].map(|i| solution.positions[k][i] - c[i]);
                         let cross = [
                             w[1] * r[2] - w[2] * r[1],
                             w[2] * r[0] - w[0] * r[2],
                             w[0] * r[1] - w[1] * r[0],
                         ];
-                        for (a, c) in cross.iter().enumerate() {
-                            m.dx[3 * k + a] += dv * c;
+                        for (a, x) in cross.iter().enumerate() {
+                            m.dx[3 * slot[k] + a] += dv * x;
                         }
                     }
                 }
@@ -187,7 +211,19 @@ impl Instance {
     /// d(output `unknown`) for the vessel motion `m`, analytic.
     fn analytic_rate(&self, unknown: usize, m: &Motion) -> f64 {
         let l = self.linearization.as_ref().expect("linearized");
-        let k_nodes = &l.nodes;
+        if let Binding::BodyLoad { dof } = self.variables[unknown].binding {
+            // -sum_j K_ij q_j over the bodies j coupled to body i.
+            let body = l.body.as_ref().expect("linearized for the body loads");
+            let (i, r) = (dof / 6, dof % 6);
+            let mut rate = 0.0;
+            for (&j, block) in body.coupled[i].iter().zip(&body.blocks[i]) {
+                for c in 0..6 {
+                    rate -= block[(r, c)] * m.q[j][c];
+                }
+            }
+            return rate;
+        }
+        let k_nodes = l.nodes.as_ref().expect("linearized for the node outputs");
         let solution = self.solution.as_ref().expect("solved");
         let system = self.equilibrium.system();
         let slot = |node: usize| k_nodes.nodes.iter().position(|&v| v == node);
@@ -218,11 +254,6 @@ impl Instance {
                     .zip(&m.dx)
                     .map(|(a, b)| a * b)
                     .sum::<f64>()
-            }
-            Binding::BodyLoad { dof } => {
-                let body = l.body.as_ref().expect("pose inputs have K_body");
-                let q = [m.dt, m.dphi].concat();
-                -body[dof].iter().zip(&q).map(|(a, b)| a * b).sum::<f64>()
             }
             Binding::NodePosition { node, axis } => node_rate(node)[axis],
             Binding::SolvedLength { element } => length_rate(element),
@@ -255,7 +286,7 @@ impl Instance {
     fn known_scale(&self, index: usize) -> f64 {
         let v = &self.variables[index];
         match v.binding {
-            Binding::Pose { dof } if dof >= 3 => 1.0,
+            Binding::Pose { dof } if dof % 6 >= 3 => 1.0,
             Binding::Depth | Binding::Rho | Binding::Gravity | Binding::Length { .. } => {
                 self.values[index].abs()
             }
@@ -351,7 +382,7 @@ impl Instance {
             rebuild: false,
             linearization: None,
             loads: None,
-            solved_pose: self.solved_pose,
+            solved_poses: self.solved_poses.clone(),
             failed: None,
             time: self.time,
             terminated: false,

@@ -18,10 +18,11 @@ use std::path::{Path, PathBuf};
 use super::variables::{
     self, Binding, BuildOptions, Causality, InputMode, LineQuantity, OnFailure, VarType, Variable,
 };
+use crate::body::{body_loads, place_bodies, CoupledStiffness};
 use crate::deck::{self, Deck};
 use crate::equilibrium::{Equilibrium, Solution, WarmState};
 use crate::model::{EnvironmentSettings, System};
-use crate::stiffness::{body_load, body_stiffness, NodeStiffness};
+use crate::stiffness::NodeStiffness;
 use crate::vessel::Pose;
 
 /// Where the instance is in the FMI 2.0 co-simulation state machine.
@@ -96,11 +97,24 @@ impl Failure {
 /// The master's logger: (status, category, message).
 pub type Logger = Box<dyn FnMut(Status, &str, &str) + Send>;
 
-/// The linearisation at the current solution, computed on demand.
+/// The linearisation at the current solution, computed on demand, each part when first needed.
+#[derive(Default)]
 pub(super) struct Linearization {
-    pub(super) nodes: NodeStiffness,
-    /// K_body and the arms' reference point (pose inputs only).
-    pub(super) body: Option<[[f64; 6]; 6]>,
+    /// K_nodes (and, if asked for, the node and length rates).
+    pub(super) nodes: Option<NodeStiffness>,
+    /// The coupled body stiffness (pose inputs only): its non-zero 6x6 blocks.
+    pub(super) body: Option<CoupledStiffness>,
+}
+
+/// What of the linearisation a read needs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) enum Need {
+    /// K_nodes.
+    Nodes,
+    /// K_nodes with the node and length rates (directional derivatives of the element outputs).
+    Rates,
+    /// The coupled body stiffness.
+    Bodies,
 }
 
 /// A saved FMU state (fmi2GetFMUstate): everything that determines what happens next.
@@ -116,8 +130,8 @@ pub struct Snapshot {
     pub solution: Option<Solution>,
     /// The solution reflects the current values.
     pub solved: bool,
-    /// Reference point and pose the solution was solved at.
-    pub solved_pose: ([f64; 3], Pose),
+    /// Each body's reference point (at zero pose) and pose the solution was solved at.
+    pub solved_poses: Vec<([f64; 3], Pose)>,
 }
 
 /// Where the inputs sit among the variables (fixed by the variable table).
@@ -127,18 +141,27 @@ pub(super) struct InputIndex {
     pub(super) vessel_nodes: Vec<usize>,
     /// Per Vessel node, the variable indices of its x, y, z inputs (nodes mode).
     node_inputs: Vec<[usize; 3]>,
-    /// Variable indices of the pose inputs x, y, z, roll, pitch, yaw (pose mode).
-    pose: [Option<usize>; 6],
-    /// Variable indices of the reference point parameters (pose mode).
-    reference: [Option<usize>; 3],
+    /// Per body, the variable indices of its pose inputs x, y, z, roll, pitch, yaw (pose mode).
+    pose: Vec<[Option<usize>; 6]>,
+    /// Per body, the variable indices of its reference point parameters (pose mode).
+    reference: Vec<[Option<usize>; 3]>,
+    /// Per node, the body it belongs to (Vessel nodes).
+    pub(super) owner: Vec<Option<usize>>,
 }
 
 impl InputIndex {
     fn new(system: &System, variables: &[Variable]) -> InputIndex {
         let vessel_nodes = system.vessel_nodes();
         let mut node_inputs = vec![[0; 3]; vessel_nodes.len()];
-        let mut pose = [None; 6];
-        let mut reference = [None; 3];
+        let n_bodies = system.bodies.len();
+        let mut pose = vec![[None; 6]; n_bodies];
+        let mut reference = vec![[None; 3]; n_bodies];
+        let mut owner = vec![None; system.nodes.len()];
+        for (b, body) in system.bodies.iter().enumerate() {
+            for &k in &body.nodes {
+                owner[k] = Some(b);
+            }
+        }
         for (i, v) in variables.iter().enumerate() {
             match v.binding {
                 Binding::VesselPosition { node, axis } => {
@@ -146,8 +169,8 @@ impl InputIndex {
                         node_inputs[k][axis] = i;
                     }
                 }
-                Binding::Pose { dof } => pose[dof] = Some(i),
-                Binding::Reference { axis } => reference[axis] = Some(i),
+                Binding::Pose { dof } => pose[dof / 6][dof % 6] = Some(i),
+                Binding::Reference { axis } => reference[axis / 3][axis % 3] = Some(i),
                 _ => {}
             }
         }
@@ -156,6 +179,7 @@ impl InputIndex {
             node_inputs,
             pose,
             reference,
+            owner,
         }
     }
 }
@@ -182,12 +206,13 @@ pub struct Instance {
     /// Parameters changed: the system must be rebuilt before the next solve.
     pub(super) rebuild: bool,
     pub(super) linearization: Option<Linearization>,
-    /// Line forces at each node and the platform load of the current solution, computed at
+    /// Line forces at each node and each body's load of the current solution, computed at
     /// the first read after each solve.
-    pub(super) loads: Option<(Vec<[f64; 3]>, [f64; 6])>,
-    /// The pose (about the reference point) at which `solution` was solved: moments, K_body
-    /// and directional derivatives belong to it, not to inputs that could not be solved.
-    pub(super) solved_pose: ([f64; 3], Pose),
+    pub(super) loads: Option<(Vec<[f64; 3]>, Vec<[f64; 6]>)>,
+    /// Each body's reference point and pose at which `solution` was solved: moments, the body
+    /// stiffness and directional derivatives belong to them, not to inputs that could not be
+    /// solved.
+    pub(super) solved_poses: Vec<([f64; 3], Pose)>,
     /// The current inputs were tried and could not be solved (cleared when an input changes).
     pub(super) failed: Option<String>,
     pub(super) time: f64,
@@ -285,6 +310,7 @@ impl Instance {
             ));
         }
         let values = variables.iter().map(|v| v.start.unwrap_or(0.0)).collect();
+        let solved_poses = zero_poses(&system);
         Ok(Instance {
             index: InputIndex::new(&system, &variables),
             name: name.to_string(),
@@ -303,7 +329,7 @@ impl Instance {
             rebuild: false,
             linearization: None,
             loads: None,
-            solved_pose: ([0.0; 3], Pose::default()),
+            solved_poses,
             failed: None,
             time: 0.0,
             terminated: false,
@@ -414,6 +440,7 @@ impl Instance {
             .iter()
             .map(|v| v.start.unwrap_or(0.0))
             .collect();
+        self.solved_poses = zero_poses(&system);
         self.equilibrium = Equilibrium::new(system);
         self.equilibrium.set_predictor(self.predictor);
         if let Some(tolerance) = self.tolerance {
@@ -424,7 +451,6 @@ impl Instance {
         self.rebuild = false;
         self.linearization = None;
         self.loads = None;
-        self.solved_pose = ([0.0; 3], Pose::default());
         self.failed = None;
         self.time = 0.0;
         self.terminated = false;
@@ -548,12 +574,14 @@ impl Instance {
     pub(super) fn rebuild_system(&mut self) -> Result<(), Failure> {
         let mut options = self.options.clone();
         let mut lengths = Vec::new();
+        let mut references = Vec::new();
         for (v, &value) in self.variables.iter().zip(&self.values) {
             match v.binding {
                 Binding::Depth => options.depth = Some(value),
                 Binding::Rho => options.rho = Some(value),
                 Binding::Gravity => options.g = Some(value),
                 Binding::Length { element } => lengths.push((element, value)),
+                Binding::Reference { axis } => references.push((axis, value)),
                 _ => {}
             }
         }
@@ -561,6 +589,10 @@ impl Instance {
             .map_err(|e| Failure::error(format!("the parameters give no valid system: {e}")))?;
         for (element, L) in lengths {
             system.elements[element].properties.L = L;
+        }
+        // The bodies' reference points: where place_bodies turns them and their moments are.
+        for (axis, value) in references {
+            system.bodies[axis / 3].reference[axis % 3] = value;
         }
         self.equilibrium = Equilibrium::new(system);
         self.equilibrium.set_predictor(self.predictor);
@@ -571,59 +603,66 @@ impl Instance {
         Ok(())
     }
 
-    /// Vessel node positions from the inputs.
-    fn vessel_positions(&self) -> Vec<(usize, [f64; 3])> {
-        let system = self.equilibrium.system();
-        let index = &self.index;
+    /// Places the Vessel nodes where the inputs put them: each one at its input (nodes mode),
+    /// or each body's nodes by its pose about its reference point (pose mode, place_bodies).
+    fn place_vessels(&mut self, function: &str) -> Result<(), Failure> {
+        let located =
+            |e: crate::equilibrium::SolveError| Failure::error(format!("{function}: {e}"));
         match self.options.input_mode {
-            InputMode::Nodes => index
-                .vessel_nodes
-                .iter()
-                .zip(&index.node_inputs)
-                .map(|(&v, inputs)| (v, inputs.map(|i| self.values[i])))
-                .collect(),
-            InputMode::Pose => {
-                let (reference, pose) = self.pose();
-                let r = pose.rotation_matrix();
-                index
+            InputMode::Nodes => {
+                let index = &self.index;
+                let positions: Vec<(usize, [f64; 3])> = index
                     .vessel_nodes
                     .iter()
-                    .map(|&v| {
-                        let p = system.nodes[v].position;
-                        let arm = [0, 1, 2].map(|i| p[i] - reference[i]);
-                        (
-                            v,
-                            [0, 1, 2].map(|i| {
-                                reference[i]
-                                    + pose.translation[i]
-                                    + r[i][0] * arm[0]
-                                    + r[i][1] * arm[1]
-                                    + r[i][2] * arm[2]
-                            }),
-                        )
-                    })
-                    .collect()
+                    .zip(&index.node_inputs)
+                    .map(|(&v, inputs)| (v, inputs.map(|i| self.values[i])))
+                    .collect();
+                for (node, p) in positions {
+                    self.equilibrium.set_position(node, p).map_err(located)?;
+                }
+            }
+            InputMode::Pose => {
+                let poses: Vec<Pose> = self.poses().into_iter().map(|(_, p)| p).collect();
+                place_bodies(&mut self.equilibrium, &poses).map_err(located)?;
             }
         }
+        Ok(())
     }
 
-    /// The reference point (at zero pose) and the pose of the reference point.
-    fn pose(&self) -> ([f64; 3], Pose) {
-        let index = &self.index;
+    /// Each body's reference point (at zero pose, from its parameters) and pose (its inputs);
+    /// in nodes mode the deck's reference points and zero poses.
+    fn poses(&self) -> Vec<([f64; 3], Pose)> {
         let value = |i: Option<usize>| i.map_or(0.0, |i| self.values[i]);
-        (
-            index.reference.map(value),
-            Pose {
-                translation: [index.pose[0], index.pose[1], index.pose[2]].map(value),
-                rotation: [index.pose[3], index.pose[4], index.pose[5]].map(value),
-            },
-        )
+        let system = self.equilibrium.system();
+        system
+            .bodies
+            .iter()
+            .enumerate()
+            .map(|(b, body)| {
+                let (Some(pose), Some(reference)) =
+                    (self.index.pose.get(b), self.index.reference.get(b))
+                else {
+                    return (body.reference, Pose::default());
+                };
+                let reference =
+                    [0, 1, 2].map(|a| reference[a].map_or(body.reference[a], |i| self.values[i]));
+                (
+                    reference,
+                    Pose {
+                        translation: [pose[0], pose[1], pose[2]].map(value),
+                        rotation: [pose[3], pose[4], pose[5]].map(value),
+                    },
+                )
+            })
+            .collect()
     }
 
-    /// The position of the reference point at the solved pose (moments are about it).
-    pub(super) fn reference_now(&self) -> [f64; 3] {
-        let (reference, pose) = self.solved_pose;
-        [0, 1, 2].map(|i| reference[i] + pose.translation[i])
+    /// Each body's reference point at its solved pose (its moments are about it).
+    pub(super) fn references_now(&self) -> Vec<[f64; 3]> {
+        self.solved_poses
+            .iter()
+            .map(|(reference, pose)| [0, 1, 2].map(|i| reference[i] + pose.translation[i]))
+            .collect()
     }
 
     /// Solves for the current inputs unless the last solution already reflects them. On
@@ -645,18 +684,14 @@ impl Instance {
         if self.rebuild {
             self.rebuild_system().map_err(|f| f.named(function))?;
         }
-        for (node, p) in self.vessel_positions() {
-            self.equilibrium
-                .set_position(node, p)
-                .map_err(|e| Failure::error(format!("{function}: {e}")))?;
-        }
+        self.place_vessels(function)?;
         match self.equilibrium.solve() {
             Ok(s) => {
                 self.solution = Some(s);
                 self.solved = true;
                 self.linearization = None;
                 self.loads = None;
-                self.solved_pose = self.pose();
+                self.solved_poses = self.poses();
                 Ok(Status::Ok)
             }
             Err(e) => {
@@ -688,34 +723,49 @@ impl Instance {
         }
     }
 
-    pub(super) fn ensure_linearized(&mut self, function: &str) -> Result<(), Failure> {
-        self.linearize(function, false)
-    }
-
-    /// The linearisation, with the solution's rates (for directional derivatives) if `rates`.
-    pub(super) fn linearize(&mut self, function: &str, rates: bool) -> Result<(), Failure> {
-        if let Some(l) = &self.linearization {
-            if !rates || !l.nodes.node_rates.is_empty() || l.nodes.nodes.is_empty() {
-                return Ok(());
-            }
+    /// The part `need` of the linearisation at the last good solution, unless already there.
+    pub(super) fn linearize(&mut self, function: &str, need: Need) -> Result<(), Failure> {
+        let l = self
+            .linearization
+            .get_or_insert_with(Linearization::default);
+        let missing = match need {
+            Need::Nodes => l.nodes.is_none(),
+            // Rates are empty too when there is nothing to differentiate (no vessel node).
+            Need::Rates => l
+                .nodes
+                .as_ref()
+                .is_none_or(|n| n.node_rates.is_empty() && !n.nodes.is_empty()),
+            Need::Bodies => l.body.is_none(),
+        };
+        if !missing {
+            return Ok(());
         }
         let solution = self
             .solution
             .as_ref()
             .ok_or_else(|| Failure::error(format!("{function}: there is no solution yet")))?;
-        let nodes = self
-            .equilibrium
-            .vessel_stiffness_and_rates(solution, rates)
-            .map_err(|e| Failure::error(format!("{function}: stiffness: {e}")))?;
-        let body = (self.options.input_mode == InputMode::Pose).then(|| {
-            body_stiffness(
-                &nodes,
-                solution,
-                self.equilibrium.system(),
-                self.reference_now(),
-            )
-        });
-        self.linearization = Some(Linearization { nodes, body });
+        let stiffness = |e: crate::equilibrium::SolveError| {
+            Failure::error(format!("{function}: stiffness: {e}"))
+        };
+        match need {
+            Need::Nodes | Need::Rates => {
+                let nodes = self
+                    .equilibrium
+                    .vessel_stiffness_and_rates(solution, need == Need::Rates)
+                    .map_err(stiffness)?;
+                self.linearization
+                    .get_or_insert_with(Default::default)
+                    .nodes = Some(nodes);
+            }
+            Need::Bodies => {
+                let references = self.references_now();
+                let body = self
+                    .equilibrium
+                    .coupled_stiffness(solution, &references)
+                    .map_err(stiffness)?;
+                self.linearization.get_or_insert_with(Default::default).body = Some(body);
+            }
+        }
         Ok(())
     }
 
@@ -780,7 +830,11 @@ impl Instance {
             return Err(Failure::error(format!("{F}: there is no solution yet")));
         }
         if needs_stiffness {
-            self.ensure_linearized(F)?;
+            let need = match self.options.input_mode {
+                InputMode::Nodes => Need::Nodes,
+                InputMode::Pose => Need::Bodies,
+            };
+            self.linearize(F, need)?;
         }
         let needs_loads = vrs.iter().any(|&vr| {
             matches!(
@@ -792,12 +846,12 @@ impl Instance {
             let s = self.solution.as_ref().expect("checked above");
             let system = self.equilibrium.system();
             let forces = s.line_forces(system);
-            let body = if self.options.input_mode == InputMode::Pose {
-                body_load(s, system, &self.index.vessel_nodes, self.reference_now())
+            let bodies = if self.options.input_mode == InputMode::Pose {
+                body_loads(s, system, &self.references_now())
             } else {
-                [0.0; 6]
+                Vec::new()
             };
-            self.loads = Some((forces, body));
+            self.loads = Some((forces, bodies));
         }
         for (&vr, slot) in vrs.iter().zip(out.iter_mut()) {
             *slot = self.value(vr as usize - 1);
@@ -848,12 +902,17 @@ impl Instance {
             Binding::SolvedLength { element } => s.elements[element].L,
             Binding::Stiffness { row, col } => {
                 let l = self.linearization.as_ref().expect("checked by get_real");
-                match &l.body {
-                    Some(body) => body[row][col],
-                    None => l.nodes.matrix[row][col],
+                match (&l.body, &l.nodes) {
+                    (Some(body), _) if self.options.input_mode == InputMode::Pose => {
+                        body.entry(row, col)
+                    }
+                    (_, Some(nodes)) => nodes.matrix[row][col],
+                    _ => unreachable!("linearized by get_real"),
                 }
             }
-            Binding::BodyLoad { dof } => self.loads.as_ref().expect("computed by get_real").1[dof],
+            Binding::BodyLoad { dof } => {
+                self.loads.as_ref().expect("computed by get_real").1[dof / 6][dof % 6]
+            }
             Binding::Iterations => s.iterations as f64,
             Binding::Residual => s.residual,
             Binding::Ok => (self.solved && self.failed.is_none()) as u8 as f64,
@@ -932,7 +991,7 @@ impl Instance {
             warm: self.equilibrium.warm_state(),
             solution: self.solution.clone(),
             solved: self.solved,
-            solved_pose: self.solved_pose,
+            solved_poses: self.solved_poses.clone(),
         }
     }
 
@@ -971,7 +1030,7 @@ impl Instance {
         self.time = snapshot.time;
         self.solution = snapshot.solution.clone();
         self.solved = snapshot.solved;
-        self.solved_pose = snapshot.solved_pose;
+        self.solved_poses = snapshot.solved_poses.clone();
         self.failed = None;
         self.terminated = false;
         self.linearization = None;
@@ -990,6 +1049,7 @@ impl Instance {
             && snapshot.warm.positions.len() == system.nodes.len()
             && snapshot.warm.lengths.len() == system.elements.len()
             && snapshot.warm.guesses.len() == system.elements.len()
+            && snapshot.solved_poses.len() == system.bodies.len()
             && snapshot
                 .solution
                 .as_ref()
@@ -1023,6 +1083,15 @@ pub(super) fn euler_rate_axis(pose: &Pose, k: usize) -> [f64; 3] {
         1 => [-sy, cy, 0.0],
         _ => [0.0, 0.0, 1.0],
     }
+}
+
+/// Each body's reference point from the deck and a zero pose.
+fn zero_poses(system: &System) -> Vec<([f64; 3], Pose)> {
+    system
+        .bodies
+        .iter()
+        .map(|b| (b.reference, Pose::default()))
+        .collect()
 }
 
 /// Physical limits of parameters that would otherwise fail deep in the solver.

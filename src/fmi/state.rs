@@ -1,9 +1,10 @@
 //! Serialized FMU states (fmi2SerializeFMUstate): a little-endian byte format that restores
 //! bit for bit. Layout: magic "MSQS", a format version, the GUID of the FMU that wrote it, the
-//! snapshot's fields in order, and a CRC-32 (IEEE, crate crc32fast) of all the bytes before
-//! it. The checksum is verified before anything else is read, so every single-bit error (and
-//! every error burst up to 32 bits) is refused; the GUID then refuses a state of another FMU
-//! (another deck, build options or variable table).
+//! snapshot's fields in order (each body's solved reference point and pose among them), and a
+//! CRC-32 (IEEE, crate crc32fast) of all the bytes before it. The checksum is verified before
+//! anything else is read, so every single-bit error (and every error burst up to 32 bits) is
+//! refused; the GUID then refuses a state of another FMU (another deck, build options or
+//! variable table).
 #![allow(non_snake_case)]
 
 use super::instance::{Instance, Snapshot};
@@ -13,7 +14,8 @@ use crate::equilibrium::{ElementState, Solution, WarmStart, WarmState};
 use crate::vessel::Pose;
 
 const MAGIC: &[u8; 4] = b"MSQS";
-const VERSION: u32 = 4;
+/// 5: every body's solved reference point and pose (4 had one).
+const VERSION: u32 = 5;
 /// Bytes of the trailing checksum.
 const CHECKSUM: usize = 4;
 
@@ -154,10 +156,12 @@ pub fn serialize(s: &Snapshot) -> Vec<u8> {
     w.u8(Instance::phase_code(s.phase));
     w.f64(s.time);
     w.u8(s.solved as u8);
-    let (reference, pose) = &s.solved_pose;
-    w.point(reference);
-    w.point(&pose.translation);
-    w.point(&pose.rotation);
+    w.u64(s.solved_poses.len() as u64);
+    for (reference, pose) in &s.solved_poses {
+        w.point(reference);
+        w.point(&pose.translation);
+        w.point(&pose.rotation);
+    }
     w.u64(s.values.len() as u64);
     s.values.iter().for_each(|&x| w.f64(x));
     let warm = &s.warm;
@@ -262,11 +266,16 @@ pub fn deserialize(bytes: &[u8], guid: &str) -> Result<Snapshot, String> {
         Instance::phase_from_code(code).ok_or_else(|| format!("unknown phase code {code}"))?;
     let time = r.f64()?;
     let solved = r.u8()? != 0;
-    let reference = r.point()?;
-    let pose = Pose {
-        translation: r.point()?,
-        rotation: r.point()?,
-    };
+    let n = r.len(72)?;
+    let mut solved_poses = Vec::with_capacity(n);
+    for _ in 0..n {
+        let reference = r.point()?;
+        let pose = Pose {
+            translation: r.point()?,
+            rotation: r.point()?,
+        };
+        solved_poses.push((reference, pose));
+    }
     let n = r.len(8)?;
     let values = (0..n).map(|_| r.f64()).collect::<Result<Vec<_>, _>>()?;
     let positions = read_points(&mut r)?;
@@ -329,6 +338,6 @@ pub fn deserialize(bytes: &[u8], guid: &str) -> Result<Snapshot, String> {
         },
         solution,
         solved,
-        solved_pose: (reference, pose),
+        solved_poses,
     })
 }

@@ -2,15 +2,43 @@
 //! modelDescription.xml) and the FMU binary (at fmi2Instantiate) run, so the two cannot drift.
 //!
 //! Names (structured): parameters `env.depth`, `env.rho`, `env.g`, `line[k].L` (k = element id)
-//! and, with pose inputs, `platform.reference.x/y/z`; inputs `vessel[k].x/y/z` (k = node id) or
-//! `platform.x, .y, .z, .roll, .pitch, .yaw`; outputs `vessel[k].Fx/Fy/Fz` (the load on the
-//! vessel at that node), `line[k].T_fair`, `.T_anch`, `.H`, `.V`, `.L_B`, `node[k].x/y/z` for
-//! Connect nodes, `line[k].L_solved` for iterated lengths, `K[i,j]` (1-based; K_nodes, or K_body
-//! with pose inputs), `platform.Fx .. platform.Mz` with pose inputs, `solver.iterations`,
-//! `solver.residual`.
+//! and, with pose inputs, each body's reference point; inputs `vessel[k].x/y/z` (k = node id) or
+//! each body's pose; outputs `vessel[k].Fx/Fy/Fz` (the load on the vessel at that node),
+//! `line[k].T_fair`, `.T_anch`, `.H`, `.V`, `.L_B`, `node[k].x/y/z` for Connect nodes,
+//! `line[k].L_solved` for iterated lengths, `K[i,j]` (1-based; K_nodes, or with pose inputs the
+//! coupled body stiffness: only the entries of its non-zero 6x6 blocks), each body's load with
+//! pose inputs, `solver.iterations`, `solver.residual`.
+//!
+//! A body's prefix ([`body_prefix`]): `platform` when the deck has one body (today's names,
+//! whatever its id), else `platform[ID]` for a numbered body and `platform.NAME` for a named
+//! one; then `.x .. .yaw` (inputs), `.reference.x/y/z` (parameters), `.Fx .. .Mz` (outputs).
+//! With M bodies in deck order, pose coordinate d of body b is the stacked coordinate 6 b + d
+//! (the columns of the 6M x 6M coupled stiffness, its rows the loads): `K[6i+r+1,6j+c+1]` is
+//! -d(load r of body i)/d(coordinate c of body j).
 
-use crate::deck::NodeKind;
+use crate::deck::{BodyId, NodeKind};
 use crate::model::System;
+
+/// The prefix of body `b`'s variables: `platform` if the system has one body, else
+/// `platform[ID]` (a numbered body) or `platform.NAME` (a named one).
+pub fn body_prefix(system: &System, b: usize) -> String {
+    if system.bodies.len() == 1 {
+        return "platform".to_string();
+    }
+    match &system.bodies[b].id {
+        BodyId::Number(n) => format!("platform[{n}]"),
+        BodyId::Name(name) => format!("platform.{name}"),
+    }
+}
+
+/// How a body is named in descriptions: `the platform` (one body) or `body ID`.
+fn body_label(system: &System, b: usize) -> String {
+    if system.bodies.len() == 1 {
+        "the platform".to_string()
+    } else {
+        format!("body {}", system.bodies[b].id)
+    }
+}
 
 /// Which inputs the FMU takes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -171,7 +199,8 @@ pub enum Binding {
     Length {
         element: usize,
     },
-    /// Reference point of the pose inputs, axis 0..3 [m].
+    /// Reference point of a body at zero pose: axis `axis % 3` of body `axis / 3` (deck
+    /// order) [m].
     Reference {
         axis: usize,
     },
@@ -180,7 +209,8 @@ pub enum Binding {
         node: usize,
         axis: usize,
     },
-    /// Pose degree of freedom 0..6 (x, y, z [m], roll, pitch, yaw [rad]).
+    /// Pose degree of freedom `dof % 6` (x, y, z [m], roll, pitch, yaw [rad]) of body
+    /// `dof / 6` (deck order): the stacked pose coordinate.
     Pose {
         dof: usize,
     },
@@ -203,12 +233,13 @@ pub enum Binding {
     SolvedLength {
         element: usize,
     },
-    /// Stiffness entry (row, column), 0-based.
+    /// Stiffness entry (row, column), 0-based (with pose inputs: of the stacked 6M x 6M
+    /// coupled body stiffness).
     Stiffness {
         row: usize,
         col: usize,
     },
-    /// 6-DOF body load component 0..6 [N, N m].
+    /// 6-DOF load component `dof % 6` (Fx .. Mz) [N, N m] of body `dof / 6`.
     BodyLoad {
         dof: usize,
     },
@@ -320,6 +351,8 @@ pub const UNITS: [UnitDefinition; 9] = [
 const AXES: [&str; 3] = ["x", "y", "z"];
 const POSE: [&str; 6] = ["x", "y", "z", "roll", "pitch", "yaw"];
 const LOADS: [&str; 6] = ["Fx", "Fy", "Fz", "Mx", "My", "Mz"];
+/// The columns of the body stiffness: translations and small rotations about the global axes.
+const SMALL: [&str; 6] = ["x", "y", "z", "rx", "ry", "rz"];
 
 /// The unit of K_body entry (row, col): translations [m] and rotations [rad] by forces [N] and
 /// moments [N m].
@@ -420,35 +453,56 @@ pub fn variables(system: &System, options: &BuildOptions) -> Vec<Variable> {
             }
         }
         InputMode::Pose => {
-            for (axis, a) in AXES.iter().enumerate() {
-                push(
-                    format!("platform.reference.{a}"),
-                    format!(
-                        "Reference point of the pose inputs at zero pose, {a}; moments and \
-                         rotations are about it"
-                    ),
-                    Parameter,
-                    "m",
-                    Some(0.0),
-                    Binding::Reference { axis },
-                );
+            let one = system.bodies.len() == 1;
+            for (b, body) in system.bodies.iter().enumerate() {
+                let (prefix, label) = (body_prefix(system, b), body_label(system, b));
+                for (axis, a) in AXES.iter().enumerate() {
+                    push(
+                        format!("{prefix}.reference.{a}"),
+                        if one {
+                            format!(
+                                "Reference point of the pose inputs at zero pose, {a}; moments \
+                                 and rotations are about it"
+                            )
+                        } else {
+                            format!(
+                                "Reference point of {label}'s pose inputs at zero pose, {a}; its \
+                                 moments and rotations are about it"
+                            )
+                        },
+                        Parameter,
+                        "m",
+                        Some(body.reference[axis]),
+                        Binding::Reference { axis: 3 * b + axis },
+                    );
+                }
             }
-            for (dof, d) in POSE.iter().enumerate() {
-                push(
-                    format!("platform.{d}"),
-                    if dof < 3 {
-                        format!("Platform displacement {d} of the reference point")
-                    } else {
-                        format!(
-                            "Platform rotation {d} (R = Rz(yaw) Ry(pitch) Rx(roll), about the \
-                             reference point)"
-                        )
-                    },
-                    Input,
-                    if dof < 3 { "m" } else { "rad" },
-                    Some(0.0),
-                    Binding::Pose { dof },
-                );
+            for b in 0..system.bodies.len() {
+                let (prefix, label) = (body_prefix(system, b), body_label(system, b));
+                for (dof, d) in POSE.iter().enumerate() {
+                    push(
+                        format!("{prefix}.{d}"),
+                        if one && dof < 3 {
+                            format!("Platform displacement {d} of the reference point")
+                        } else if one {
+                            format!(
+                                "Platform rotation {d} (R = Rz(yaw) Ry(pitch) Rx(roll), about the \
+                                 reference point)"
+                            )
+                        } else if dof < 3 {
+                            format!("Displacement {d} of {label}'s reference point")
+                        } else {
+                            format!(
+                                "Rotation {d} of {label} (R = Rz(yaw) Ry(pitch) Rx(roll), about \
+                                 its reference point)"
+                            )
+                        },
+                        Input,
+                        if dof < 3 { "m" } else { "rad" },
+                        Some(0.0),
+                        Binding::Pose { dof: 6 * b + dof },
+                    );
+                }
             }
         }
     }
@@ -522,52 +576,88 @@ pub fn variables(system: &System, options: &BuildOptions) -> Vec<Variable> {
             );
         }
     }
-    let size = match options.input_mode {
-        InputMode::Nodes => 3 * vessels.len(),
-        InputMode::Pose => 6,
-    };
-    for row in 0..size {
-        for col in 0..size {
-            let (unit, description) = match options.input_mode {
-                InputMode::Nodes => (
-                    "N/m",
-                    format!(
-                        "Stiffness K_nodes[{},{}] = -dF/dx of the vessel node loads",
-                        row + 1,
-                        col + 1
-                    ),
-                ),
-                InputMode::Pose => (
-                    body_stiffness_unit(row, col),
-                    format!(
-                        "Body stiffness K_body[{},{}] = -d(load)/d(x, y, z, small rotations \
-                         about the global axes at the current pose; not the Euler-angle inputs), \
-                         moments about the displaced reference point",
-                        row + 1,
-                        col + 1
-                    ),
-                ),
-            };
-            push(
-                format!("K[{},{}]", row + 1, col + 1),
-                description,
-                Output,
-                unit,
-                None,
-                Binding::Stiffness { row, col },
-            );
+    match options.input_mode {
+        InputMode::Nodes => {
+            let size = 3 * vessels.len();
+            for row in 0..size {
+                for col in 0..size {
+                    push(
+                        format!("K[{},{}]", row + 1, col + 1),
+                        format!(
+                            "Stiffness K_nodes[{},{}] = -dF/dx of the vessel node loads",
+                            row + 1,
+                            col + 1
+                        ),
+                        Output,
+                        "N/m",
+                        None,
+                        Binding::Stiffness { row, col },
+                    );
+                }
+            }
         }
-    }
-    if options.input_mode == InputMode::Pose {
-        for (dof, d) in LOADS.iter().enumerate() {
-            push(
-                format!("platform.{d}"),
-                format!("Mooring load on the platform, {d}, moments about the displaced reference point"),
-                Output,
-                if dof < 3 { "N" } else { "N.m" },
-                None,
-                Binding::BodyLoad { dof },
-            );
+        InputMode::Pose => {
+            // The entries of the non-zero 6x6 blocks only, row by row of the 6M x 6M matrix.
+            let coupled = crate::body::coupling(system);
+            let one = system.bodies.len() == 1;
+            for (i, columns) in coupled.iter().enumerate() {
+                for r in 0..6 {
+                    let row = 6 * i + r;
+                    for &j in columns {
+                        for c in 0..6 {
+                            let col = 6 * j + c;
+                            let description = if one {
+                                format!(
+                                    "Body stiffness K_body[{},{}] = -d(load)/d(x, y, z, small \
+                                     rotations about the global axes at the current pose; not \
+                                     the Euler-angle inputs), moments about the displaced \
+                                     reference point",
+                                    row + 1,
+                                    col + 1
+                                )
+                            } else {
+                                format!(
+                                    "Coupled body stiffness: -d({} of body {})/d({} of body {}) \
+                                     (small rotations about the global axes; moments about the \
+                                     displaced reference point)",
+                                    LOADS[r], system.bodies[i].id, SMALL[c], system.bodies[j].id
+                                )
+                            };
+                            push(
+                                format!("K[{},{}]", row + 1, col + 1),
+                                description,
+                                Output,
+                                body_stiffness_unit(r, c),
+                                None,
+                                Binding::Stiffness { row, col },
+                            );
+                        }
+                    }
+                }
+            }
+            for b in 0..system.bodies.len() {
+                let (prefix, label) = (body_prefix(system, b), body_label(system, b));
+                for (dof, d) in LOADS.iter().enumerate() {
+                    push(
+                        format!("{prefix}.{d}"),
+                        if one {
+                            format!(
+                                "Mooring load on the platform, {d}, moments about the displaced \
+                                 reference point"
+                            )
+                        } else {
+                            format!(
+                                "Mooring load on {label}, {d}, moments about its displaced \
+                                 reference point"
+                            )
+                        },
+                        Output,
+                        if dof < 3 { "N" } else { "N.m" },
+                        None,
+                        Binding::BodyLoad { dof: 6 * b + dof },
+                    );
+                }
+            }
         }
     }
     // The solver's variables: an Integer parameter, then the discrete outputs.
