@@ -173,10 +173,14 @@ pub fn model_description(
         model_name: model_name.to_string(),
         guid,
         description: Some(format!(
-            "msqs quasi-static mooring ({} nodes, {} elements), {} inputs",
+            "msqs quasi-static mooring ({} nodes, {} elements), {} inputs{}",
             system.nodes.len(),
             system.elements.len(),
-            options.input_mode.name()
+            options.input_mode.name(),
+            match (options.input_mode, system.bodies.len()) {
+                (InputMode::Pose, n) if n > 1 => format!(" of {n} bodies"),
+                _ => String::new(),
+            }
         )),
         author: Some("msqs developers".to_string()),
         version: Some(env!("CARGO_PKG_VERSION").to_string()),

@@ -97,6 +97,9 @@ impl Failure {
 /// The master's logger: (status, category, message).
 pub type Logger = Box<dyn FnMut(Status, &str, &str) + Send>;
 
+/// The line forces at each node and each body's 6-DOF load.
+pub(super) type Loads = (Vec<[f64; 3]>, Vec<[f64; 6]>);
+
 /// The linearisation at the current solution, computed on demand, each part when first needed.
 #[derive(Default)]
 pub(super) struct Linearization {
@@ -208,7 +211,7 @@ pub struct Instance {
     pub(super) linearization: Option<Linearization>,
     /// Line forces at each node and each body's load of the current solution, computed at
     /// the first read after each solve.
-    pub(super) loads: Option<(Vec<[f64; 3]>, Vec<[f64; 6]>)>,
+    pub(super) loads: Option<Loads>,
     /// Each body's reference point and pose at which `solution` was solved: moments, the body
     /// stiffness and directional derivatives belong to them, not to inputs that could not be
     /// solved.

@@ -601,10 +601,10 @@ pub fn variables(system: &System, options: &BuildOptions) -> Vec<Variable> {
             let coupled = crate::body::coupling(system);
             let one = system.bodies.len() == 1;
             for (i, columns) in coupled.iter().enumerate() {
-                for r in 0..6 {
+                for (r, load) in LOADS.iter().enumerate() {
                     let row = 6 * i + r;
                     for &j in columns {
-                        for c in 0..6 {
+                        for (c, small) in SMALL.iter().enumerate() {
                             let col = 6 * j + c;
                             let description = if one {
                                 format!(
@@ -620,7 +620,7 @@ pub fn variables(system: &System, options: &BuildOptions) -> Vec<Variable> {
                                     "Coupled body stiffness: -d({} of body {})/d({} of body {}) \
                                      (small rotations about the global axes; moments about the \
                                      displaced reference point)",
-                                    LOADS[r], system.bodies[i].id, SMALL[c], system.bodies[j].id
+                                    load, system.bodies[i].id, small, system.bodies[j].id
                                 )
                             };
                             push(
