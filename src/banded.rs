@@ -282,6 +282,9 @@ pub enum BandedError {
     NotFactored,
     /// A right-hand side of length `got` for a matrix of order `expected`.
     DimensionMismatch { expected: usize, got: usize },
+    /// `solve_window` on a window `lo..hi` that is not a union of diagonal blocks of A (a row
+    /// interchange of the factorisation crosses its edge).
+    NotABlock { lo: usize, hi: usize },
 }
 
 impl fmt::Display for BandedError {
@@ -299,6 +302,9 @@ impl fmt::Display for BandedError {
             BandedError::NotFactored => write!(f, "banded matrix is not factored"),
             BandedError::DimensionMismatch { expected, got } => {
                 write!(f, "right-hand side has length {got}, expected {expected}")
+            }
+            BandedError::NotABlock { lo, hi } => {
+                write!(f, "rows {lo}..{hi} are not a diagonal block of the matrix")
             }
         }
     }
@@ -802,6 +808,54 @@ impl BandedMatrix {
         Ok(())
     }
 
+    /// [`solve`](Self::solve) for a right-hand side that is zero outside `lo..hi`, where
+    /// `lo..hi` is a union of diagonal blocks of A: no entry of A joins an index inside to one
+    /// outside. Then the factors are block diagonal too (a pivot candidate outside the block
+    /// is an exact zero, never chosen over the block's own), the solution is zero outside the
+    /// window, and only the window is touched: O((hi - lo)·(2·kl + ku)) instead of O(n·...).
+    /// The caller knows the blocks from A's structure; a row interchange that crosses the
+    /// window's edge is [`BandedError::NotABlock`], found before anything is solved (rhs is
+    /// unchanged then).
+    pub fn solve_window(&self, rhs: &mut [f64], lo: usize, hi: usize) -> Result<(), BandedError> {
+        self.check_solvable(rhs)?;
+        if lo >= hi || hi > self.n {
+            return Err(BandedError::NotABlock { lo, hi });
+        }
+        if self.pivots[lo..hi].iter().any(|&p| p >= hi) {
+            return Err(BandedError::NotABlock { lo, hi });
+        }
+        let (kl, ldab) = (self.kl, self.ldab);
+        let kv = kl + self.ku;
+        for j in lo..hi - 1 {
+            let lm = kl.min(hi - 1 - j);
+            let p = self.pivots[j];
+            if p != j {
+                rhs.swap(j, p);
+            }
+            let t = rhs[j];
+            if t != 0.0 {
+                let diagonal = j * ldab + kv;
+                let multipliers = &self.data[diagonal + 1..=diagonal + lm];
+                for (b, &m) in rhs[j + 1..=j + lm].iter_mut().zip(multipliers) {
+                    *b -= m * t;
+                }
+            }
+        }
+        for j in (lo..hi).rev() {
+            let diagonal = j * ldab + kv;
+            let t = self.divide(rhs[j], j);
+            rhs[j] = t;
+            if t != 0.0 {
+                let i0 = j.saturating_sub(kv).max(lo);
+                let column = &self.data[diagonal - (j - i0)..diagonal];
+                for (b, &u) in rhs[i0..j].iter_mut().zip(column) {
+                    *b -= u * t;
+                }
+            }
+        }
+        Ok(())
+    }
+
     /// x <- L^-1 P x, steps `from..n - 1` (LAPACK `dgbtrs`), any kl.
     fn forward(&self, rhs: &mut [f64], from: usize) {
         let (n, kl, ldab) = (self.n, self.kl, self.ldab);
@@ -1254,6 +1308,69 @@ mod tests {
         let mut x = b.clone();
         a.solve(&mut x).unwrap();
         assert!(relative_residual(&dense, &x, &b) < 1e-12);
+    }
+
+    #[test]
+    fn window_solves_equal_the_whole_solve_on_block_diagonal_matrices() {
+        // Blocks of sizes 3, 1, 4, 2, 3 on the diagonal (bandwidths 2 / 2), random entries,
+        // some zero diagonals so that rows are interchanged inside the blocks.
+        let sizes = [3, 1, 4, 2, 3];
+        let n: usize = sizes.iter().sum();
+        let mut rng = Lcg(11);
+        let mut a = BandedMatrix::new(n, 3, 3);
+        let mut starts = Vec::new();
+        let mut lo = 0;
+        for &size in &sizes {
+            starts.push((lo, lo + size));
+            for i in lo..lo + size {
+                for j in lo..lo + size {
+                    let v = if i == j && i % 2 == 0 {
+                        0.0
+                    } else {
+                        rng.uniform()
+                    };
+                    a.add(i, j, v + if i == j { 0.1 } else { 0.0 }).unwrap();
+                }
+            }
+            lo += size;
+        }
+        a.factor().unwrap();
+        for (k, &(lo, hi)) in starts.iter().enumerate() {
+            let mut b = vec![0.0; n];
+            for v in &mut b[lo..hi] {
+                *v = rng.uniform();
+            }
+            let mut whole = b.clone();
+            a.solve(&mut whole).unwrap();
+            let mut window = b.clone();
+            a.solve_window(&mut window, lo, hi).unwrap();
+            for i in 0..n {
+                assert!((whole[i] - window[i]).abs() <= 1e-13 * (1.0 + whole[i].abs()));
+            }
+            // Two neighbouring blocks as one window.
+            if let Some(&(_, hi2)) = starts.get(k + 1) {
+                let mut b2 = vec![0.0; n];
+                for v in &mut b2[lo..hi2] {
+                    *v = rng.uniform();
+                }
+                let mut whole = b2.clone();
+                a.solve(&mut whole).unwrap();
+                a.solve_window(&mut b2, lo, hi2).unwrap();
+                assert!(whole
+                    .iter()
+                    .zip(&b2)
+                    .all(|(x, y)| (x - y).abs() <= 1e-13 * (1.0 + x.abs())));
+            }
+        }
+        let mut b = vec![1.0; n];
+        assert_eq!(
+            a.solve_window(&mut b, 3, 3),
+            Err(BandedError::NotABlock { lo: 3, hi: 3 })
+        );
+        assert_eq!(
+            a.solve_window(&mut b, 0, n + 1),
+            Err(BandedError::NotABlock { lo: 0, hi: n + 1 })
+        );
     }
 
     #[test]

@@ -186,6 +186,69 @@ pub fn coupling(system: &System) -> Vec<Vec<usize>> {
         .collect()
 }
 
+/// What the coupled stiffness needs from a system's structure (found once per
+/// [`Equilibrium`]): which bodies couple, and windows of the outer Jacobian's indices that
+/// are unions of its diagonal blocks (the sets of unknowns and equations that its entries
+/// join), so that a right-hand side within some windows is solved within them.
+#[derive(Debug, Clone)]
+pub struct BodyStructure {
+    /// [`coupling`] of the system.
+    pub coupling: Vec<Vec<usize>>,
+    /// Disjoint, ascending windows lo..hi.
+    windows: Vec<(usize, usize)>,
+    /// The window of each outer index.
+    window_of: Vec<usize>,
+}
+
+impl BodyStructure {
+    fn new(system: &System, layout: &crate::equilibrium::Layout) -> BodyStructure {
+        let m = system.unknowns.len();
+        let mut parent: Vec<usize> = (0..m).collect();
+        fn find(parent: &mut [usize], mut a: usize) -> usize {
+            while parent[a] != a {
+                parent[a] = parent[parent[a]];
+                a = parent[a];
+            }
+            a
+        }
+        for (i, e) in system.elements.iter().enumerate() {
+            layout.for_each_entry(e.anchor, e.fairlead, i, |r, c| {
+                let (a, b) = (find(&mut parent, r), find(&mut parent, c));
+                if a != b {
+                    parent[a] = b;
+                }
+            });
+        }
+        // Each set's hull of indices (rows and columns share 0..m), then overlapping hulls
+        // merged: every window holds whole sets only.
+        let mut hull: Vec<Option<(usize, usize)>> = vec![None; m];
+        for k in 0..m {
+            let root = find(&mut parent, k);
+            let h = hull[root].get_or_insert((k, k + 1));
+            h.0 = h.0.min(k);
+            h.1 = h.1.max(k + 1);
+        }
+        let mut hulls: Vec<(usize, usize)> = hull.into_iter().flatten().collect();
+        hulls.sort_unstable();
+        let mut windows: Vec<(usize, usize)> = Vec::with_capacity(hulls.len());
+        for (lo, hi) in hulls {
+            match windows.last_mut() {
+                Some(last) if lo < last.1 => last.1 = last.1.max(hi),
+                _ => windows.push((lo, hi)),
+            }
+        }
+        let mut window_of = vec![0; m];
+        for (w, &(lo, hi)) in windows.iter().enumerate() {
+            window_of[lo..hi].iter_mut().for_each(|x| *x = w);
+        }
+        BodyStructure {
+            coupling: coupling(system),
+            windows,
+            window_of,
+        }
+    }
+}
+
 /// The coupled body stiffness: the non-zero 6 x 6 blocks of the 6M x 6M K = -dF/dq.
 #[derive(Debug, Clone, PartialEq)]
 pub struct CoupledStiffness {
@@ -291,8 +354,11 @@ impl Equilibrium {
         }
         let system = self.system();
         let layout = &self.layout;
+        let structure = self
+            .body_structure
+            .get_or_init(|| BodyStructure::new(system, layout));
         let owner = owners(system);
-        let coupled = coupling(system);
+        let coupled = &structure.coupling;
         let mut blocks: Vec<Vec<Matrix6<f64>>> = coupled
             .iter()
             .map(|c| vec![Matrix6::zeros(); c.len()])
@@ -371,20 +437,41 @@ impl Equilibrium {
             merge(&mut load_u);
             merge(&mut rows_q);
             let mut z = vec![0.0; m];
+            let mut touched: Vec<usize> = Vec::new();
             for j in 0..n_bodies {
                 if rows_q[j].is_empty() {
                     continue;
                 }
+                // The diagonal blocks of R_u that body j's columns reach: R_u^-1 (R_x T) is
+                // zero outside them, so only they are solved.
+                touched.clear();
+                touched.extend(rows_q[j].iter().map(|(q, _)| structure.window_of[*q]));
+                touched.sort_unstable();
+                touched.dedup();
                 for d in 0..6 {
-                    z.iter_mut().for_each(|v| *v = 0.0);
                     for (q, v) in &rows_q[j] {
                         z[*q] = v[d];
                     }
-                    self.jacobian
-                        .solve(&mut z)
-                        .map_err(|e| SolveError::BadInput {
-                            message: format!("stiffness condensation: {e}"),
-                        })?;
+                    let mut whole = false;
+                    for &w in &touched {
+                        let (lo, hi) = structure.windows[w];
+                        if self.jacobian.solve_window(&mut z, lo, hi).is_err() {
+                            whole = true;
+                            break;
+                        }
+                    }
+                    if whole {
+                        // (Not expected: the windows are unions of R_u's diagonal blocks.)
+                        z.iter_mut().for_each(|v| *v = 0.0);
+                        for (q, v) in &rows_q[j] {
+                            z[*q] = v[d];
+                        }
+                        self.jacobian
+                            .solve(&mut z)
+                            .map_err(|e| SolveError::BadInput {
+                                message: format!("stiffness condensation: {e}"),
+                            })?;
+                    }
                     // The coupling is symmetric: the bodies coupled to j are the rows.
                     for &i in &coupled[j] {
                         if load_u[i].is_empty() {
@@ -398,12 +485,20 @@ impl Equilibrium {
                         let mut column = blocks[i][k].column_mut(d);
                         column += sum;
                     }
+                    if whole {
+                        z.iter_mut().for_each(|v| *v = 0.0);
+                    } else {
+                        for &w in &touched {
+                            let (lo, hi) = structure.windows[w];
+                            z[lo..hi].iter_mut().for_each(|v| *v = 0.0);
+                        }
+                    }
                 }
             }
         }
         Ok(CoupledStiffness {
             bodies: n_bodies,
-            coupled,
+            coupled: coupled.clone(),
             blocks,
         })
     }

@@ -330,7 +330,7 @@ impl Layout {
     }
 
     /// Calls `visit(row, column)` for every Jacobian entry an element touches.
-    fn for_each_entry(
+    pub(crate) fn for_each_entry(
         &self,
         anchor: usize,
         fairlead: usize,
@@ -416,6 +416,9 @@ pub struct Equilibrium {
     /// The seabed reactions of the resting nodes at the state `jacobian` was assembled at
     /// (see [`Equilibrium::contact`]); empty without contact nodes.
     pub(crate) resting: Vec<Option<f64>>,
+    /// Which bodies couple and the diagonal blocks of the outer Jacobian, found once from
+    /// the structure for the coupled body stiffness ([`crate::body`]).
+    pub(crate) body_structure: std::sync::OnceLock<crate::body::BodyStructure>,
 }
 
 impl Equilibrium {
@@ -445,6 +448,7 @@ impl Equilibrium {
             system,
             element_options: ElementOptions::default(),
             predictor: true,
+            body_structure: std::sync::OnceLock::new(),
         }
     }
 
