@@ -21,6 +21,7 @@ pub mod catenary;
 pub mod deck;
 pub mod element;
 pub mod equilibrium;
+pub mod farm;
 pub mod fmi;
 pub mod model;
 pub mod numfmt;

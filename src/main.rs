@@ -36,6 +36,10 @@ enum Command {
     /// Run time against error for the benchmark scenes and tolerances, and what the FMU
     /// skips, measured: a markdown report (`--write docs`: docs/benchmarks.md and .svg).
     Bench(cli::bench::BenchArgs),
+    /// Write an R x C farm of platforms (one body each) as a deck: anchor lines on the outside,
+    /// shared lines (optionally with midspan buoys) or shared anchors between neighbours, each
+    /// sized to the horizontal tension at rest of the lines it replaces; prints what it made.
+    Farm(cli::farm::FarmArgs),
 }
 
 fn main() -> ExitCode {
@@ -46,6 +50,7 @@ fn main() -> ExitCode {
         Command::Check(args) => cli::solve::check(&args),
         Command::Stress(args) => cli::stress::run(&args),
         Command::Bench(args) => cli::bench::run(&args),
+        Command::Farm(args) => cli::farm::run(&args),
     };
     match result {
         Ok(code) => code,

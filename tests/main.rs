@@ -3,6 +3,7 @@ mod cli;
 mod contact;
 mod element_properties;
 mod element_reference;
+mod farm;
 mod fmu_instance;
 mod fuzz_corpus;
 mod stiffness;

@@ -3,6 +3,7 @@
 pub mod output;
 pub mod bench;
 pub mod element;
+pub mod farm;
 pub mod plot;
 #[cfg(feature = "png")]
 pub mod png;
