@@ -325,6 +325,12 @@ fn motion_map(r: &Vector3<f64>) -> Matrix3x6<f64> {
 }
 
 impl Equilibrium {
+    /// The structure the coupled stiffness works with, found on first use and kept.
+    pub fn body_structure(&self) -> &BodyStructure {
+        self.body_structure
+            .get_or_init(|| BodyStructure::new(self.system(), &self.layout))
+    }
+
     /// The coupled body stiffness at `solution`, which must be the last solution this
     /// equilibrium returned, with the bodies' displaced reference points `references` [m].
     pub fn coupled_stiffness(
@@ -354,9 +360,7 @@ impl Equilibrium {
         }
         let system = self.system();
         let layout = &self.layout;
-        let structure = self
-            .body_structure
-            .get_or_init(|| BodyStructure::new(system, layout));
+        let structure = self.body_structure();
         let owner = owners(system);
         let coupled = &structure.coupling;
         let mut blocks: Vec<Vec<Matrix6<f64>>> = coupled

@@ -1,6 +1,7 @@
 //! `msqs bench`: run time against error for every benchmark scene and tolerance, and what the
 //! FMU skips, measured; a markdown report (and an SVG plot) that says how it was made.
 
+mod farm;
 mod plot;
 mod scenes;
 mod skipped;
@@ -30,6 +31,9 @@ pub struct BenchArgs {
     /// `msqs solve`, and stop.
     #[arg(long, value_name = "DIR")]
     decks: Option<PathBuf>,
+    /// Only the farms (the 2 x 2 ... 20 x 20 table and MoorPy on 3 x 3), markdown to stdout.
+    #[arg(long, conflicts_with = "write")]
+    farms: bool,
 }
 
 /// The targets of issue 6, at the default tolerances.
@@ -49,7 +53,137 @@ fn command_line(args: &BenchArgs) -> String {
     if let Some(dir) = &args.write {
         c.push_str(&format!(" --write {}", dir.display()));
     }
+    if args.farms {
+        c.push_str(" --farms");
+    }
     c
+}
+
+/// The targets of issue 14 for the 10 x 10 farm with shared lines [us]: warm step without and
+/// with buoys, coupled stiffness.
+const FARM_TARGETS: (f64, f64, f64) = (100.0, 500.0, 2000.0);
+
+/// The farms section: the table, the targets, MoorPy on 3 x 3.
+fn farms_section(
+    results: &[farm::FarmResult],
+    moorpy: &Option<MoorPyComparison>,
+    out: &mut String,
+) {
+    out.push_str(&format!(
+        "\n## Farms\n\nR x C platforms from `msqs farm --rows R --cols C --shared [--buoys]` \
+         (OC3-like spars with four lines, shared lines between neighbours sized to balance at \
+         rest, anchor lines outside; `--buoys`: a buoy at the middle of every shared line, its \
+         three coordinates solved). *Warm step*: every body moved {} m in x and back \
+         (`place_bodies` + `solve`); *cold*: from the deck's guesses; *stiffness*: the coupled \
+         6M x 6M body stiffness at rest (`Equilibrium::coupled_stiffness`, the outer Jacobian's \
+         factorisation included; its structure, found once per system, not), stored as the \
+         6x6 blocks of coupled bodies. Medians (min) of the same batches as above; per body: \
+         the median divided by the number of bodies.\n\n| farm | bodies | nodes | elements | outer unknowns | \
+         warm step [us] | per body | cold solve [us] | per body | stiffness [us] | per body | \
+         K blocks stored (of M^2) | iterations warm, cold |\n\
+         |---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
+        farm::FARM_MOVE
+    ));
+    for r in results {
+        let m = r.bodies as f64;
+        out.push_str(&format!(
+            "| {} | {} | {} | {} | {} | {} ({}) | {} | {} ({}) | {} | {} ({}) | {} | {} ({}) | {}, {} |\n",
+            r.name,
+            r.bodies,
+            r.nodes,
+            r.elements,
+            r.unknowns,
+            us(r.warm.median),
+            us(r.warm.min),
+            us(r.warm.median / m),
+            us(r.cold.median),
+            us(r.cold.min),
+            us(r.cold.median / m),
+            us(r.stiffness.median),
+            us(r.stiffness.min),
+            us(r.stiffness.median / m),
+            r.blocks,
+            r.bodies * r.bodies,
+            r.warm_iterations,
+            r.cold_iterations
+        ));
+    }
+    let ten = |buoys: bool| {
+        results
+            .iter()
+            .find(|r| r.rows == 10 && r.cols == 10 && r.buoys == buoys)
+    };
+    let verdict = |t: f64, target: f64| {
+        if t <= target {
+            format!("{} us: met", us(t))
+        } else {
+            format!("{} us: **missed**", us(t))
+        }
+    };
+    if let (Some(plain), Some(buoys)) = (ten(false), ten(true)) {
+        let (warm, warm_buoys, stiffness) = FARM_TARGETS;
+        out.push_str(&format!(
+            "\nTargets for the 10 x 10 farm with shared lines: warm step <= {} us without \
+             buoys ({}), <= {} us with buoys ({}); coupled stiffness <= {} us ({} without \
+             buoys, {} with).\n",
+            us(warm),
+            verdict(plain.warm.median, warm),
+            us(warm_buoys),
+            verdict(buoys.warm.median, warm_buoys),
+            us(stiffness),
+            verdict(plain.stiffness.median, stiffness),
+            verdict(buoys.stiffness.median, stiffness)
+        ));
+    }
+    if let Some((ours, theirs)) = moorpy {
+        match theirs {
+            Ok(p) => out.push_str(&format!(
+                "\n**MoorPy {} on the 3 x 3 farm with shared lines** (same run, \
+                 `benches/moorpy_farm.py`: the deck built in MoorPy by \
+                 tests/python/moorpy_bodies.py, line tolerance 1e-9 m; its body loads at rest \
+                 differ from msqs's by {} of the largest force and {} of the largest moment):\n\n\
+                 | 3 x 3, shared lines | msqs [us] | MoorPy [us] | MoorPy / msqs |\n\
+                 |---|---:|---:|---:|\n\
+                 | warm step (every body {} m, out and back) | {} | {} | {:.0} |\n\
+                 | coupled stiffness (MoorPy: getCoupledStiffnessA) | {} | {} | {:.0} |\n",
+                p.version,
+                sci(p.load_difference.0),
+                sci(p.load_difference.1),
+                farm::FARM_MOVE,
+                us(ours.warm.median),
+                us(p.warm_us),
+                p.warm_us / ours.warm.median,
+                us(ours.stiffness.median),
+                us(p.stiffness_us),
+                p.stiffness_us / ours.stiffness.median
+            )),
+            Err(why) => out.push_str(&format!(
+                "\nMoorPy on the 3 x 3 farm: not measured ({why}; set MSQS_PYTHON to a python \
+                 with moorpy 1.3.0, or run `./run-tests` once to make .venv).\n"
+            )),
+        }
+    }
+}
+
+/// msqs and MoorPy on the 3 x 3 farm (MoorPy's side an error if it could not run).
+type MoorPyComparison = (farm::FarmResult, Result<farm::MoorPyResult, String>);
+
+/// Every farm measured, and MoorPy on 3 x 3.
+fn measure_farms(
+    quick: bool,
+    budget: Budget,
+) -> Result<(Vec<farm::FarmResult>, Option<MoorPyComparison>), String> {
+    let mut results = Vec::new();
+    for scene in farm::scenes(quick)? {
+        eprintln!("msqs bench: farm {} ...", scene.name);
+        results.push(farm::measure(&scene, budget)?);
+    }
+    eprintln!("msqs bench: farm 3 x 3 against MoorPy ...");
+    let three = farm::scene(3, 3, false)?;
+    let ours = farm::measure(&three, budget)?;
+    let deck = farm::farm_deck(3, 3, false)?;
+    let theirs = farm::moorpy(&deck, &three.system, if quick { 5 } else { 21 });
+    Ok((results, Some((ours, theirs))))
 }
 
 /// The CPU model and the cores this process may use.
@@ -380,6 +514,20 @@ pub fn run(args: &BenchArgs) -> Result<ExitCode, String> {
             batches: 21,
         }
     };
+    if args.farms {
+        let (farms, moorpy) = measure_farms(args.quick, budget)?;
+        let mut markdown = format!(
+            "Generated by `{}` ({:.0} s; {}; {}; commit {}).\n",
+            command_line(args),
+            t0.elapsed().as_secs_f64(),
+            today(),
+            machine(),
+            commit()
+        );
+        farms_section(&farms, &moorpy, &mut markdown);
+        out!("{markdown}");
+        return Ok(ExitCode::SUCCESS);
+    }
     let tolerances = tradeoff::tolerances(args.quick);
     let mut results = Vec::new();
     for scene in scenes::scenes(args.quick)? {
@@ -391,7 +539,9 @@ pub fn run(args: &BenchArgs) -> Result<ExitCode, String> {
         eprintln!("msqs bench: FMU steps of {} ...", scene.name);
         steps.push(skipped::measure(&scene, budget)?);
     }
-    let markdown = report(args, &tolerances, budget, &results, &steps, t0.elapsed());
+    let (farms, moorpy) = measure_farms(args.quick, budget)?;
+    let mut markdown = report(args, &tolerances, budget, &results, &steps, t0.elapsed());
+    farms_section(&farms, &moorpy, &mut markdown);
     match &args.write {
         Some(dir) => {
             std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
