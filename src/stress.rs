@@ -88,11 +88,22 @@ pub enum Family {
     SpreadRamp,
     SpreadClump,
     SpreadBuoy,
+    /// Farms of 2 to 9 platforms (`msqs farm`: shared lines, buoys, shared anchors at random),
+    /// every body moved on its own.
+    Farm,
 }
+
+/// Scene `index` below this belongs to the single-system family `index % 12`; farm scene k
+/// has index `FARM_INDEX_BASE + k` (so that adding the farms kept every earlier scene's
+/// index).
+pub const FARM_INDEX_BASE: usize = 1_000_000_000;
+
+/// The families that share the index cycle below [`FARM_INDEX_BASE`].
+const CYCLE: usize = 12;
 
 impl Family {
     /// Every family, in table order.
-    pub const ALL: [Family; 12] = [
+    pub const ALL: [Family; 13] = [
         Family::Slack,
         Family::Suspended,
         Family::Taut,
@@ -105,6 +116,7 @@ impl Family {
         Family::SpreadRamp,
         Family::SpreadClump,
         Family::SpreadBuoy,
+        Family::Farm,
     ];
 
     /// Short name for tables.
@@ -122,6 +134,7 @@ impl Family {
             Family::SpreadRamp => "spread-ramp",
             Family::SpreadClump => "spread-clump",
             Family::SpreadBuoy => "spread-buoy",
+            Family::Farm => "farm",
         }
     }
 }
@@ -165,6 +178,8 @@ pub struct Scene {
     pub system: System,
     /// Vessel translations [m], applied to every Vessel node's deck position, one per solve.
     pub offsets: Vec<[f64; 3]>,
+    /// For a farm: per solve, every body's pose (then `offsets` only counts the solves).
+    pub poses: Vec<Vec<crate::vessel::Pose>>,
 }
 
 /// The per-scene generator state, derived from (seed, index).
@@ -277,7 +292,10 @@ impl Builder {
 
 /// Builds scene `index` of the run with `seed`.
 pub fn generate(seed: u64, index: usize) -> Scene {
-    let family = Family::ALL[index % Family::ALL.len()];
+    if index >= FARM_INDEX_BASE {
+        return farm_scene(seed, index);
+    }
+    let family = Family::ALL[index % CYCLE];
     let mut r = scene_rng(seed, index);
     let depth = r.log_range(50.0, 1000.0);
     let (material, mut W, EA) = pick_material(&mut r);
@@ -354,6 +372,7 @@ pub fn generate(seed: u64, index: usize) -> Scene {
                  fairlead=({l}, 0, {fair_z})"
             );
         }
+        Family::Farm => unreachable!("farm scenes have indices from FARM_INDEX_BASE"),
         Family::SpreadJump | Family::SpreadRamp | Family::SpreadClump | Family::SpreadBuoy => {
             let radius = depth * r.range(1.5, 4.0);
             let fair_r = r.range(5.0, 50.0);
@@ -426,6 +445,84 @@ pub fn generate(seed: u64, index: usize) -> Scene {
         description: format!("{} {description}", family.name()),
         system: b.build(),
         offsets,
+        poses: Vec::new(),
+    }
+}
+
+/// A farm scene: a random `msqs farm` (1-3 x 1-3 platforms, at least 2; shared lines, buoys and
+/// shared anchors at random; spacing drawn around the default), every body moved to its own
+/// random pose (up to 15 m, 2 m heave, 3 deg roll and pitch, 8 deg yaw) in one jump or a ramp.
+fn farm_scene(seed: u64, index: usize) -> Scene {
+    use crate::farm::{generate as farm, FarmSpec};
+    use crate::vessel::Pose;
+    let mut r = scene_rng(seed, index);
+    let (rows, cols) = loop {
+        let (a, b) = (1 + r.below(3), 1 + r.below(3));
+        if a * b >= 2 {
+            break (a, b);
+        }
+    };
+    let mut spec = FarmSpec::new(rows, cols);
+    spec.shared = r.chance(0.7);
+    spec.buoys = spec.shared && r.chance(0.5);
+    spec.shared_anchors = r.chance(0.3);
+    spec.command = Some(format!("msqs stress --seed {seed} --only {index}"));
+    if spec.buoys && farm(&spec).is_err() {
+        // (With shared anchors too, shared lines run along x only: one column has none.)
+        spec.buoys = false;
+    }
+    let default = farm(&spec).map(|f| f.summary.spacing);
+    let scale = r.range(0.9, 1.05);
+    spec.spacing = default.as_ref().ok().map(|s| s * scale);
+    let built = farm(&spec).or_else(|_| {
+        spec.spacing = None;
+        farm(&spec)
+    });
+    let deck_text = built.expect("the default farm generates").deck;
+    let parsed = crate::deck::parse(&deck_text).expect("a generated farm parses");
+    let system = System::from_deck(&parsed.deck, &Default::default(), &mut Vec::new())
+        .expect("a generated farm is a system");
+    let steps = if r.chance(0.5) { 5 } else { 1 };
+    let targets: Vec<[f64; 6]> = system
+        .bodies
+        .iter()
+        .map(|_| {
+            let d = 3f64.to_radians();
+            [
+                r.range(-15.0, 15.0),
+                r.range(-15.0, 15.0),
+                r.range(-2.0, 2.0),
+                r.range(-d, d),
+                r.range(-d, d),
+                r.range(-8f64.to_radians(), 8f64.to_radians()),
+            ]
+        })
+        .collect();
+    let poses: Vec<Vec<Pose>> = (1..=steps)
+        .map(|k| {
+            let t = k as f64 / steps as f64;
+            targets
+                .iter()
+                .map(|q| Pose {
+                    translation: [q[0] * t, q[1] * t, q[2] * t],
+                    rotation: [q[3] * t, q[4] * t, q[5] * t],
+                })
+                .collect()
+        })
+        .collect();
+    let description = format!(
+        "farm rows={rows} cols={cols} shared={} buoys={} shared_anchors={} spacing={:?} \
+         steps={steps} poses={targets:?}",
+        spec.shared, spec.buoys, spec.shared_anchors, spec.spacing
+    );
+    Scene {
+        index,
+        seed,
+        family: Family::Farm,
+        description,
+        system,
+        offsets: vec![[0.0; 3]; steps],
+        poses,
     }
 }
 
@@ -942,7 +1039,11 @@ pub fn run_scene(scene: &Scene) -> SceneResult {
     let mut solves = 0;
     for (step, offset) in scene.offsets.iter().enumerate() {
         let mut positions = Vec::new();
-        for &v in &vessels {
+        if let Some(poses) = scene.poses.get(step) {
+            crate::body::place_bodies(&mut eq, poses).expect("finite poses");
+            positions.extend(vessels.iter().map(|&v| (v, eq.positions()[v])));
+        }
+        for &v in vessels.iter().filter(|_| scene.poses.is_empty()) {
             let p = system.nodes[v].position;
             let moved = [p[0] + offset[0], p[1] + offset[1], p[2] + offset[2]];
             eq.set_position(v, moved).expect("finite position");
@@ -1071,6 +1172,15 @@ pub fn summarise(results: &[SceneResult]) -> Vec<FamilySummary> {
 }
 
 /// Generates, solves and checks scenes 0..count of the run with `seed`.
+/// With them, `count.div_ceil(12)` farm scenes (one family's share), indices from
+/// [`FARM_INDEX_BASE`].
 pub fn run(seed: u64, count: usize) -> Vec<SceneResult> {
-    (0..count).map(|i| run_scene(&generate(seed, i))).collect()
+    scene_indices(count)
+        .map(|i| run_scene(&generate(seed, i)))
+        .collect()
+}
+
+/// The scene indices of a run of `count`: 0..count, then the farms.
+pub fn scene_indices(count: usize) -> impl Iterator<Item = usize> {
+    (0..count).chain(FARM_INDEX_BASE..FARM_INDEX_BASE + count.div_ceil(CYCLE))
 }

@@ -355,3 +355,31 @@ fn checker_catches_wrong_contact() {
     omit.elements[line].omit_contact = true;
     assert!(!check(&omit, &good).verified());
 }
+
+#[test]
+fn farm_scenes_move_several_bodies_each_on_its_own_and_verify() {
+    use msqs::stress::FARM_INDEX_BASE;
+    let (mut shared, mut buoys, mut anchors) = (0, 0, 0);
+    for k in 0..40 {
+        let scene = generate(2, FARM_INDEX_BASE + k);
+        assert_eq!(scene.family, Family::Farm);
+        let bodies = scene.system.bodies.len();
+        assert!((2..=9).contains(&bodies), "{}", scene.description);
+        assert_eq!(scene.poses.len(), scene.offsets.len());
+        assert!(scene.poses.iter().all(|p| p.len() == bodies));
+        let last = scene.poses.last().unwrap();
+        assert_ne!(last[0], last[1], "bodies move on their own");
+        let r = run_scene(&scene);
+        assert_eq!(r.outcome, Outcome::Verified, "{}: {:?}", scene.description, r.log);
+        shared += scene.description.contains("shared=true") as usize;
+        buoys += scene.description.contains("buoys=true") as usize;
+        anchors += scene.description.contains("shared_anchors=true") as usize;
+    }
+    // Every kind of farm is drawn.
+    assert!(shared > 0 && buoys > 0 && anchors > 0, "{shared} {buoys} {anchors}");
+    // A run of N scenes has N / 12 farms (rounded up) after the others, whose indices stay.
+    let results = run(2, 25);
+    assert_eq!(results.len(), 25 + 3);
+    assert!(results[..25].iter().all(|r| r.family != Family::Farm));
+    assert!(results[25..].iter().all(|r| r.family == Family::Farm));
+}

@@ -12,7 +12,8 @@ pub struct StressArgs {
     /// Seed of the run; with a scene's index it rebuilds the scene exactly.
     #[arg(long, default_value_t = 1)]
     seed: u64,
-    /// Number of scenes (scene i belongs to family i mod 12).
+    /// Number of scenes (scene i belongs to family i mod 12), and with them count / 12
+    /// (rounded up) farm scenes, numbered from 1000000000.
     #[arg(long, default_value_t = 1000)]
     count: usize,
     /// Re-run only scene INDEX of the run, verbosely.
