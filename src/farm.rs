@@ -3,7 +3,8 @@
 //!
 //! Layout: the platforms sit on a square grid of pitch `spacing`, centred on the origin; body
 //! `r C + c + 1` (row r from the lowest y, column c from the lowest x, row-major) has its
-//! reference point at its platform's centre, z = 0. Every platform is a copy of one platform's
+//! reference point at its platform's centre, z = 0 (or at the z of the body of a platform deck
+//! with a BODIES section, whose reference point is put above the origin). Every platform is a copy of one platform's
 //! mooring (the built-in OC3-like spar with four lines at 0, 90, 180 and 270 degrees, or the
 //! lines of a one-body deck) translated to its place. Between grid neighbours:
 //!
@@ -106,7 +107,8 @@ pub enum Platform {
     /// [`OC3_FOUR_LINE_SPAR`].
     Oc3Spar,
     /// The lines of a one-body deck (either format): its Vessel nodes are the fairleads,
-    /// relative to the body's reference point at the origin; its Fix nodes are anchors.
+    /// relative to the body's reference point (the origin, or its BODIES section's one body's);
+    /// its Fix nodes are anchors.
     /// `name` names it in messages (e.g. the file name).
     Deck { name: String, text: String },
 }
@@ -431,6 +433,8 @@ fn check_spec(spec: &FarmSpec) -> Result<(), String> {
 /// The platform's mooring, read and resolved.
 struct PlatformModel {
     description: String,
+    /// The z of the platform's reference point (its deck's body's; 0 without BODIES) [m].
+    reference_z: f64,
     deck: Deck,
     env: Environment,
     /// Node positions (deck values; guesses for `#` coordinates) [m].
@@ -544,10 +548,63 @@ impl PlatformModel {
                     .to_string(),
             );
         }
+        // A platform deck with BODIES: one body; the platform is moved in plan so that its
+        // reference point is above the origin, and every farm body's reference point takes
+        // its z.
+        let origin = match system.bodies.as_slice() {
+            [one] => one.reference,
+            many => {
+                return Err(format!(
+                    "platform deck {name}: expected one platform, found {} bodies in its \
+                     BODIES section ({})",
+                    many.len(),
+                    many.iter()
+                        .map(|b| b.id.to_string())
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                ))
+            }
+        };
+        if origin != [0.0; 3] {
+            notes.push(format!(
+                "the platform deck's body has its reference point at ({}, {}, {}) m: the \
+                 platform is moved by ({}, {}) m in plan, and the bodies' reference points are \
+                 at z = {} m",
+                Eng(origin[0]),
+                Eng(origin[1]),
+                Eng(origin[2]),
+                Eng(-origin[0]),
+                Eng(-origin[1]),
+                Eng(origin[2])
+            ));
+        }
+        let positions = system
+            .nodes
+            .iter()
+            .map(|n| {
+                [
+                    n.position[0] - origin[0],
+                    n.position[1] - origin[1],
+                    n.position[2],
+                ]
+            })
+            .collect();
+        let mut deck = deck;
+        for node in &mut deck.nodes {
+            let shift = |v: Value, by: f64| match v {
+                Value::Fixed(x) => Value::Fixed(x - by),
+                Value::Iterated { guess } => Value::Iterated {
+                    guess: guess.map(|g| g - by),
+                },
+            };
+            node.x = shift(node.x, origin[0]);
+            node.y = shift(node.y, origin[1]);
+        }
         Ok(PlatformModel {
             description,
+            reference_z: origin[2],
             has_connect: system.nodes.iter().any(|n| n.kind == NodeKind::Connect),
-            positions: system.nodes.iter().map(|n| n.position).collect(),
+            positions,
             props: system.elements.iter().map(|e| e.properties).collect(),
             env: system.environment,
             deck,
@@ -821,7 +878,7 @@ impl Layout<'_> {
     fn reference(&self, row: usize, col: usize, spacing: f64) -> [f64; 3] {
         let x = (col as f64 - (self.spec.cols as f64 - 1.0) / 2.0) * spacing;
         let y = (row as f64 - (self.spec.rows as f64 - 1.0) / 2.0) * spacing;
-        [r6(x), r6(y), 0.0]
+        [r6(x), r6(y), r6(self.platform.reference_z)]
     }
 
     /// A platform node's position on the body at `reference`, as written.
@@ -854,7 +911,7 @@ impl Layout<'_> {
         let (ia, ib) = (self.facing[da].unwrap(), self.facing[db].unwrap());
         let ref_a = self.reference(0, 0, spacing);
         let s = Self::step(axis, spacing);
-        let ref_b = [r6(ref_a[0] + s[0]), r6(ref_a[1] + s[1]), 0.0];
+        let ref_b = [r6(ref_a[0] + s[0]), r6(ref_a[1] + s[1]), ref_a[2]];
         let pa = self.placed(self.platform.vessel_of(ia), ref_a);
         let pb = self.placed(self.platform.vessel_of(ib), ref_b);
         (ia, ib, pa, pb)
@@ -1716,9 +1773,10 @@ impl Layout<'_> {
         let _ = writeln!(
             t,
             "! bodies 1..{} row-major from the lowest y, each reference point at its platform's \
-             centre (z = 0); new lines sized at rest for rho = {} kg/m^3, g = {} m/s^2 to the \
+             centre (z = {}); new lines sized at rest for rho = {} kg/m^3, g = {} m/s^2 to the \
              horizontal tension of the lines they replace",
             summary.bodies.len(),
+            num(pl.reference_z),
             summary.rho,
             summary.g
         );

@@ -5,12 +5,15 @@
 
 use std::process::Command;
 
+use msqs::body::place_bodies;
 use msqs::catenary::LineProperties;
+use msqs::deck::BodyId;
 use msqs::deck::{self, NodeKind};
 use msqs::element::{self, ElementOptions};
 use msqs::equilibrium::{Equilibrium, Solution};
-use msqs::farm::{self, BodyInfo, Farm, FarmSpec, LineKind, Platform};
+use msqs::farm::{self, Farm, FarmSpec, LineKind, Platform};
 use msqs::model::{EnvironmentSettings, System};
+use msqs::vessel::Pose;
 
 fn spec(rows: usize, cols: usize, shared: bool, anchors: bool, buoys: bool) -> FarmSpec {
     FarmSpec {
@@ -23,27 +26,6 @@ fn spec(rows: usize, cols: usize, shared: bool, anchors: bool, buoys: bool) -> F
 
 fn generate(s: &FarmSpec) -> Farm {
     farm::generate(s).unwrap_or_else(|e| panic!("{s:?}: {e}"))
-}
-
-/// The deck without its BODIES section, for a parser that does not know it yet.
-fn without_bodies(text: &str) -> String {
-    let mut out = String::new();
-    let mut skipping = false;
-    for line in text.lines() {
-        let header = line.trim_start().starts_with("--");
-        if header && line.to_ascii_uppercase().contains("BODIES") {
-            skipping = true;
-            continue;
-        }
-        if header {
-            skipping = false;
-        }
-        if !skipping {
-            out.push_str(line);
-            out.push('\n');
-        }
-    }
-    out
 }
 
 /// The BODIES rows as written: (id, reference, node ids).
@@ -71,7 +53,7 @@ fn bodies_section(text: &str) -> Vec<(usize, [f64; 3], Vec<usize>)> {
 }
 
 fn parse(text: &str) -> deck::Deck {
-    deck::parse(&without_bodies(text))
+    deck::parse(text)
         .unwrap_or_else(|e| panic!("{e}\n{text}"))
         .deck
 }
@@ -146,9 +128,17 @@ fn generated_decks_parse_with_the_counts_of_their_layout() {
                 elements,
                 "{what}"
             );
-            // BODIES: 1..R*C row-major, 4 Vessel nodes each, every Vessel node once.
+            // BODIES: 1..R*C row-major, 4 Vessel nodes each, every Vessel node once; the
+            // parser reads what the summary says.
             let bodies = bodies_section(&f.deck);
             assert_eq!(bodies.len(), r * c, "{what}");
+            assert_eq!(d.bodies.len(), r * c, "{what}");
+            for (row, info) in d.bodies.iter().zip(&sm.bodies) {
+                assert_eq!(row.id, BodyId::Number(info.id as u64));
+                assert_eq!(row.reference, info.reference);
+                let ids: Vec<usize> = row.nodes.iter().map(|n| n + 1).collect();
+                assert_eq!(ids, info.nodes);
+            }
             let mut seen = vec![0; d.nodes.len()];
             for (k, (id, reference, ids)) in bodies.iter().enumerate() {
                 assert_eq!(*id, k + 1);
@@ -292,32 +282,31 @@ fn default_spacing_keeps_the_shared_line_halfway_clear() {
     );
 }
 
-/// Each body's load (Fx, Fy, Fz, Mx, My, Mz) about its reference point [N, N m].
-fn body_loads(sys: &System, s: &Solution, bodies: &[BodyInfo]) -> Vec<[f64; 6]> {
-    bodies
+/// Each body's load (Fx, Fy, Fz, Mx, My, Mz) about its displaced reference point [N, N m],
+/// with the bodies at `poses`.
+fn body_loads(sys: &System, s: &Solution, poses: &[Pose]) -> Vec<[f64; 6]> {
+    let references: Vec<[f64; 3]> = sys
+        .bodies
         .iter()
-        .map(|b| {
-            let nodes: Vec<usize> = b.nodes.iter().map(|id| id - 1).collect();
-            msqs::stiffness::body_load(s, sys, &nodes, b.reference)
-        })
-        .collect()
+        .zip(poses)
+        .map(|(b, p)| b.reference_at(p))
+        .collect();
+    msqs::body::body_loads(s, sys, &references)
 }
 
-/// Solves the farm with every body moved by `moves` (body index, translation) [m].
-fn solve_moved(f: &Farm, moves: &[(usize, [f64; 3])]) -> (System, Solution) {
+/// Solves the farm with bodies moved (body index, pose); the rest at zero pose.
+fn solve_moved(f: &Farm, moves: &[(usize, Pose)]) -> (System, Solution, Vec<Pose>) {
     let sys = system(&f.deck);
-    let mut eq = Equilibrium::new(sys.clone());
-    for &(b, t) in moves {
-        for &id in &f.summary.bodies[b].nodes {
-            let p = sys.nodes[id - 1].position;
-            eq.set_position(id - 1, [p[0] + t[0], p[1] + t[1], p[2] + t[2]])
-                .unwrap();
-        }
+    let mut poses = vec![Pose::default(); sys.bodies.len()];
+    for &(b, p) in moves {
+        poses[b] = p;
     }
+    let mut eq = Equilibrium::new(sys.clone());
+    place_bodies(&mut eq, &poses).unwrap();
     let s = eq
         .solve()
         .unwrap_or_else(|e| panic!("{}: {e:?}", f.summary.platform));
-    (sys, s)
+    (sys, s, poses)
 }
 
 #[test]
@@ -330,12 +319,12 @@ fn every_body_balances_at_rest_in_the_3x3_farms() {
         (true, true, true),
     ] {
         let f = generate(&spec(3, 3, shared, anchors, buoys));
-        let (sys, s) = solve_moved(&f, &[]);
+        let (sys, s, poses) = solve_moved(&f, &[]);
         let what = format!("shared {shared} anchors {anchors} buoys {buoys}");
         assert!(s.residual < 1e-9, "{what}: residual {}", s.residual);
         let H = f.summary.sizing[0].H;
         let r = 5.2;
-        for (b, load) in body_loads(&sys, &s, &f.summary.bodies).iter().enumerate() {
+        for (b, load) in body_loads(&sys, &s, &poses).iter().enumerate() {
             assert!(
                 load[0].hypot(load[1]) <= 1e-8 * H,
                 "{what}: body {} horizontal load {:?}",
@@ -380,8 +369,8 @@ fn without_sharing_every_body_carries_the_lone_platforms_load() {
     let vessels = lone.vessel_nodes();
     let want = msqs::stiffness::body_load(&s, &lone, &vessels, [0.0; 3]);
     let f = generate(&spec(2, 3, false, false, false));
-    let (sys, s) = solve_moved(&f, &[]);
-    for load in body_loads(&sys, &s, &f.summary.bodies) {
+    let (sys, s, poses) = solve_moved(&f, &[]);
+    for load in body_loads(&sys, &s, &poses) {
         for k in 0..6 {
             assert!(
                 (load[k] - want[k]).abs() <= 1e-6 * want[2].abs(),
@@ -391,8 +380,10 @@ fn without_sharing_every_body_carries_the_lone_platforms_load() {
     }
 }
 
-/// Mirror x -> -x about the array centre: body (r, c) <-> (r, C - 1 - c); a force (Fx, Fy, Fz)
-/// maps to (-Fx, Fy, Fz) and a moment (a pseudovector) to (Mx, -My, -Mz).
+/// Mirror x -> -x (or y -> -y) about the array centre: body (r, c) <-> (r, C - 1 - c) (or
+/// (R - 1 - r, c)); a force maps to (-Fx, Fy, Fz) and a moment, a pseudovector, to
+/// (Mx, -My, -Mz) (for y: (Fx, -Fy, Fz), (-Mx, My, -Mz)); a pose (x, y, z, roll, pitch, yaw)
+/// to (-x, y, z, roll, -pitch, -yaw) (for y: (x, -y, z, -roll, pitch, -yaw)).
 #[test]
 fn mirroring_the_layout_mirrors_the_body_loads() {
     for (shared, anchors, buoys) in [
@@ -400,36 +391,117 @@ fn mirroring_the_layout_mirrors_the_body_loads() {
         (true, false, true),
         (false, true, false),
         (true, true, false),
+        (true, true, true),
     ] {
         let (rows, cols) = (3, 3);
         let f = generate(&spec(rows, cols, shared, anchors, buoys));
-        let what = format!("shared {shared} anchors {anchors} buoys {buoys}");
-        // Body (0, 0) moved by (8, 3, -0.5) m; its mirror image (0, C-1) by (-8, 3, -0.5) m.
-        let t = [8.0, 3.0, -0.5];
-        let (sys, a) = solve_moved(&f, &[(0, t)]);
-        let (_, b) = solve_moved(&f, &[(cols - 1, [-t[0], t[1], t[2]])]);
-        let la = body_loads(&sys, &a, &f.summary.bodies);
-        let lb = body_loads(&sys, &b, &f.summary.bodies);
+        // Body (0, 0) moved by (8, 3, -0.5) m, roll 0.5, pitch 1, yaw 2 deg; then its image.
+        let pose = Pose {
+            translation: [8.0, 3.0, -0.5],
+            rotation: [0.5f64.to_radians(), 1f64.to_radians(), 2f64.to_radians()],
+        };
+        let (sys, a, pa) = solve_moved(&f, &[(0, pose)]);
+        let la = body_loads(&sys, &a, &pa);
         let scale = la.iter().flatten().fold(0.0f64, |m, v| m.max(v.abs()));
-        let sign = [-1.0, 1.0, 1.0, 1.0, -1.0, -1.0];
-        for r in 0..rows {
-            for c in 0..cols {
-                let (i, j) = (r * cols + c, r * cols + cols - 1 - c);
-                for k in 0..6 {
-                    assert!(
-                        (la[i][k] - sign[k] * lb[j][k]).abs() <= 1e-7 * scale,
-                        "{what}: body {} component {k}: {} vs mirrored {}",
-                        i + 1,
-                        la[i][k],
-                        sign[k] * lb[j][k]
-                    );
+        for axis in [0, 1] {
+            let what = format!("shared {shared} anchors {anchors} buoys {buoys}, mirror {axis}");
+            let (t, r) = (pose.translation, pose.rotation);
+            let (image, body, sign) = if axis == 0 {
+                (
+                    Pose {
+                        translation: [-t[0], t[1], t[2]],
+                        rotation: [r[0], -r[1], -r[2]],
+                    },
+                    cols - 1,
+                    [-1.0, 1.0, 1.0, 1.0, -1.0, -1.0],
+                )
+            } else {
+                (
+                    Pose {
+                        translation: [t[0], -t[1], t[2]],
+                        rotation: [-r[0], r[1], -r[2]],
+                    },
+                    (rows - 1) * cols,
+                    [1.0, -1.0, 1.0, -1.0, 1.0, -1.0],
+                )
+            };
+            let (_, b, pb) = solve_moved(&f, &[(body, image)]);
+            let lb = body_loads(&sys, &b, &pb);
+            for r in 0..rows {
+                for c in 0..cols {
+                    let i = r * cols + c;
+                    let j = if axis == 0 {
+                        r * cols + cols - 1 - c
+                    } else {
+                        (rows - 1 - r) * cols + c
+                    };
+                    for k in 0..6 {
+                        assert!(
+                            (la[i][k] - sign[k] * lb[j][k]).abs() <= 1e-7 * scale,
+                            "{what}: body {} component {k}: {} vs mirrored {}",
+                            i + 1,
+                            la[i][k],
+                            sign[k] * lb[j][k]
+                        );
+                    }
                 }
             }
         }
-        // The move is felt by the neighbours only through shared lines.
-        let moved = la[1][0] - lb[1][0];
+        // The move is felt by a neighbour only through a shared line.
+        let (_, rest, p0) = solve_moved(&f, &[]);
+        let l0 = body_loads(&sys, &rest, &p0);
+        let felt = (la[1][0] - l0[1][0]).abs();
         if shared {
-            assert!(moved.abs() > 1e3, "{what}: {moved}");
+            assert!(felt > 1e3, "{shared} {anchors}: {felt}");
+        } else {
+            assert!(felt < 1e-6 * scale, "{shared} {anchors}: {felt}");
+        }
+    }
+}
+
+/// Bodies couple where a shared line (with or without a buoy) joins them, not through a
+/// shared anchor (fixed): the coupled stiffness's block structure is the grid's.
+#[test]
+fn bodies_couple_through_shared_lines_only() {
+    for (shared, anchors, buoys) in [
+        (true, false, false),
+        (true, false, true),
+        (false, true, false),
+        (true, true, false),
+        (false, false, false),
+    ] {
+        let (rows, cols) = (3, 4);
+        let f = generate(&spec(rows, cols, shared, anchors, buoys));
+        let sys = system(&f.deck);
+        let coupled = msqs::body::coupling(&sys);
+        for r in 0..rows {
+            for c in 0..cols {
+                let i = r * cols + c;
+                let mut want = vec![i];
+                if shared {
+                    if c > 0 {
+                        want.push(i - 1);
+                    }
+                    if c + 1 < cols {
+                        want.push(i + 1);
+                    }
+                    if !anchors {
+                        if r > 0 {
+                            want.push(i - cols);
+                        }
+                        if r + 1 < rows {
+                            want.push(i + cols);
+                        }
+                    }
+                }
+                want.sort();
+                assert_eq!(
+                    coupled[i],
+                    want,
+                    "shared {shared} anchors {anchors}: body {}",
+                    i + 1
+                );
+            }
         }
     }
 }
@@ -461,8 +533,8 @@ fn a_platform_deck_is_copied_per_body() {
     assert!(f.summary.balance.is_none());
     let s1 = Equilibrium::new(one.clone()).solve().unwrap();
     let want = msqs::stiffness::body_load(&s1, &one, &one.vessel_nodes(), [0.0; 3]);
-    let (sys, s) = solve_moved(&f, &[]);
-    for load in body_loads(&sys, &s, &f.summary.bodies) {
+    let (sys, s, poses) = solve_moved(&f, &[]);
+    for load in body_loads(&sys, &s, &poses) {
         for k in 0..6 {
             let scale = want.iter().fold(0.0f64, |m, v| m.max(v.abs()));
             assert!(
@@ -640,6 +712,21 @@ fn the_cli_writes_the_deck_and_says_what_it_made() {
         })
         .deck
     );
+    // msqs solve reads it: nine bodies, each balanced horizontally at rest.
+    let (code, out, err) = msqs(&["solve", p, "--json"]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let bodies = v["bodies"].as_array().unwrap();
+    assert_eq!(bodies.len(), 9);
+    for b in bodies {
+        let load: Vec<f64> = b["load"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_f64().unwrap())
+            .collect();
+        assert!(load[0].hypot(load[1]) < 1e-3 && load[5].abs() < 1e-2, "{b}");
+    }
     // Overwriting is fine; JSON on request.
     let (code, out, err) = msqs(&["farm", "--rows", "1", "--cols", "2", "--json", "-o", p]);
     assert_eq!(code, 0, "{err}");
@@ -689,4 +776,63 @@ fn the_cli_writes_the_deck_and_says_what_it_made() {
         assert!(err.starts_with("msqs: "), "{args:?}: {err}");
     }
     std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn a_platform_deck_with_one_body_is_placed_by_its_reference_point() {
+    // One line, written about a body whose reference point is at (100, 50, -10).
+    let text = "\
+---------------------- LINE DICTIONARY ---------------------------------------
+LineType  Diam  MassDenInAir  EA  CB
+(-)  (m)  (kg/m)  (N)  (-)
+chain  0.09  77.7066  384.243E6  0.001
+---------------------- NODE PROPERTIES ---------------------------------------
+ID  Attachment  X  Y  Z  M  B  FX  FY  FZ
+(-)  (-)  (m)  (m)  (m)  (kg)  (m^3)  (N)  (N)  (N)
+1  Fix  953.87  50  -320  0  0  #  #  #
+2  Vessel  105.2  50  -70  0  0  #  #  #
+---------------------- LINE PROPERTIES ---------------------------------------
+ID  LineType  UnstrLen  NodeAnch  NodeFair  Flags
+(-)  (-)  (m)  (-)  (-)  (-)
+1  chain  902.2  1  2
+---------------------- BODIES ---------------------------------------
+Body  X  Y  Z  Nodes
+(-)  (m)  (m)  (m)  (-)
+spar  100  50  -10  2
+";
+    let f = generate(&FarmSpec {
+        platform: Platform::Deck {
+            name: "one_line.map".into(),
+            text: text.into(),
+        },
+        ..spec(1, 1, false, false, false)
+    });
+    let d = parse(&f.deck);
+    assert_eq!(d.bodies.len(), 1);
+    assert_eq!(d.bodies[0].reference, [0.0, 0.0, -10.0]);
+    let fair = &d.nodes[d.bodies[0].nodes[0]];
+    assert_eq!(
+        (fair.x, fair.y),
+        (deck::Value::Fixed(5.2), deck::Value::Fixed(0.0))
+    );
+    assert!(f
+        .summary
+        .notes
+        .iter()
+        .any(|n| n.contains("moved by (-100, -50) m")));
+    // Several bodies are not one platform.
+    let three = std::fs::read_to_string(format!(
+        "{}/tests/data/decks/three_bodies.map",
+        env!("CARGO_MANIFEST_DIR")
+    ))
+    .unwrap();
+    let e = farm::generate(&FarmSpec {
+        platform: Platform::Deck {
+            name: "three_bodies.map".into(),
+            text: three,
+        },
+        ..spec(2, 2, false, false, false)
+    })
+    .unwrap_err();
+    assert!(e.contains("expected one platform, found 3 bodies"), "{e}");
 }
