@@ -336,7 +336,7 @@ const DIRECTION_NAMES: [&str; 4] = ["+x", "+y", "-x", "-y"];
 ///
 /// The default spacing: with shared lines, the largest multiple of 10 m at which every shared
 /// line (sized without buoys) keeps [`DEFAULT_CLEARANCE_FRACTION`] of the drop from its
-/// fairleads to the seabed (for the default spar: 1000 m, sag 124 m of 250); without, twice
+/// fairleads to the seabed (for the default spar: 1020 m, sag 122.8 m of 250); without, twice
 /// the largest anchor radius rounded up to 10 m (the anchor circles just apart: 1710 m), which
 /// also caps the first. Errors (bad numbers, a platform that cannot be shared, a spacing at
 /// which a line cannot be sized or a shared line would come within

@@ -17,7 +17,7 @@ pub struct FarmArgs {
     #[arg(long, value_name = "C")]
     cols: usize,
     /// Grid pitch [m]. Default: with --shared, the largest multiple of 10 m at which a shared
-    /// line's lowest point stays at least halfway from its fairleads down to the seabed (1000 m
+    /// line's lowest point stays at least halfway from its fairleads down to the seabed (1020 m
     /// for the default spar); otherwise twice the anchor radius, rounded up to 10 m (1710 m).
     #[arg(long, value_name = "S", allow_hyphen_values = true)]
     spacing: Option<f64>,
@@ -177,7 +177,9 @@ fn print_summary(s: &Summary) {
         s.connect_nodes
     );
     outln!("  elements       {}", s.elements);
-    outln!("sizing at rest (H: horizontal tension on the platform; lengths as written):");
+    outln!(
+        "sizing at rest (H: horizontal tension on the platform; L as written, shown to 1e-6 m):"
+    );
     outln!(
         "  {:<22} {:>5} {:>9} {:>8} {:>14} {:>11} {:>11} {:>9} {:>9} {:>8} {:>9}",
         "line",
