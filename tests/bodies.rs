@@ -421,3 +421,70 @@ fn cli_pose_errors_are_clear() {
     let (code, _, err) = msqs(&["solve", &oc3, "--depth", "320", "--pose", "1=5,0,0,0,0,0"]);
     assert_eq!(code, 0, "{err}");
 }
+
+/// The check, through the command line as a user runs it: `msqs farm --rows 3 --cols 3
+/// --shared`, then `msqs solve --json --stiffness` gives 9 bodies and a 54 x 54 stiffness that
+/// equals central differences of the body loads, each body moved with `--pose ID=...`.
+#[test]
+fn cli_farm_stiffness_equals_central_differences_of_poses() {
+    let dir = std::env::temp_dir().join(format!("msqs-farm-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let deck = dir.join("farm.dat");
+    let deck = deck.to_str().unwrap();
+    let (code, out, err) = msqs(&["farm", "--rows", "3", "--cols", "3", "--shared", "-o", deck]);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains("bodies"), "{out}");
+    let solve = |poses: &[String]| -> Value {
+        let mut args = vec!["solve", deck, "--json", "--stiffness"];
+        for p in poses {
+            args.extend(["--pose", p]);
+        }
+        let (code, out, err) = msqs(&args);
+        assert_eq!(code, 0, "{err}");
+        serde_json::from_str(&out).unwrap()
+    };
+    let rest = solve(&[]);
+    let bodies = rest["bodies"].as_array().unwrap();
+    assert_eq!(bodies.len(), 9);
+    let ids: Vec<u64> = bodies.iter().map(|b| b["id"].as_u64().unwrap()).collect();
+    assert_eq!(ids, (1..=9).collect::<Vec<_>>());
+    let k: Vec<Vec<f64>> = serde_json::from_value(rest["stiffness"]["body"].clone()).unwrap();
+    assert_eq!(k.len(), 54);
+    assert!(k.iter().all(|r| r.len() == 54));
+    let loads = |v: &Value| -> Vec<f64> {
+        v["bodies"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .flat_map(|b| serde_json::from_value::<Vec<f64>>(b["load"].clone()).unwrap())
+            .collect()
+    };
+    // At zero pose a small Euler angle is a small rotation about the global axis.
+    let (ht, hr_deg) = (1e-3, 1e-3);
+    let mut fd = vec![vec![0.0; 54]; 54];
+    for (j, id) in ids.iter().enumerate() {
+        for d in 0..6 {
+            let h = if d < 3 { ht } else { hr_deg };
+            let pose = |sign: f64| {
+                let mut q = [0.0; 6];
+                q[d] = sign * h;
+                vec![format!(
+                    "{id}={},{},{},{},{},{}",
+                    q[0], q[1], q[2], q[3], q[4], q[5]
+                )]
+            };
+            let (plus, minus) = (loads(&solve(&pose(1.0))), loads(&solve(&pose(-1.0))));
+            let step = if d < 3 { h } else { h.to_radians() };
+            for i in 0..54 {
+                fd[i][6 * j + d] = -(plus[i] - minus[i]) / (2.0 * step);
+            }
+        }
+    }
+    let rel = worst_relative(&k, &fd);
+    eprintln!("3 x 3 farm: the 54 x 54 K against central differences of --pose: {rel:.2e}");
+    assert!(
+        rel <= 1e-5,
+        "54 x 54 K differs from central differences by {rel:.2e}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
