@@ -370,13 +370,22 @@ fn farm_scenes_move_several_bodies_each_on_its_own_and_verify() {
         let last = scene.poses.last().unwrap();
         assert_ne!(last[0], last[1], "bodies move on their own");
         let r = run_scene(&scene);
-        assert_eq!(r.outcome, Outcome::Verified, "{}: {:?}", scene.description, r.log);
+        assert_eq!(
+            r.outcome,
+            Outcome::Verified,
+            "{}: {:?}",
+            scene.description,
+            r.log
+        );
         shared += scene.description.contains("shared=true") as usize;
         buoys += scene.description.contains("buoys=true") as usize;
         anchors += scene.description.contains("shared_anchors=true") as usize;
     }
     // Every kind of farm is drawn.
-    assert!(shared > 0 && buoys > 0 && anchors > 0, "{shared} {buoys} {anchors}");
+    assert!(
+        shared > 0 && buoys > 0 && anchors > 0,
+        "{shared} {buoys} {anchors}"
+    );
     // A run of N scenes has N / 12 farms (rounded up) after the others, whose indices stay.
     let results = run(2, 25);
     assert_eq!(results.len(), 25 + 3);
