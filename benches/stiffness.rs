@@ -1,7 +1,9 @@
 //! The cost of the linearised stiffness next to a warm solve, for OC3 and Fig. 8.
 //!
 //! warm solve: re-solve after moving the vessel 1 mm (alternating +/-); K_nodes:
-//! `Equilibrium::vessel_stiffness` at that solution; K_body: K_nodes plus `body_stiffness`.
+//! `Equilibrium::vessel_stiffness` at that solution; K_body: K_nodes plus `body_stiffness`;
+//! coupled: `Equilibrium::coupled_stiffness` (src/body.rs, nalgebra blocks), the same 6x6 for
+//! one body assembled element by element.
 //! Each figure is the median (and min) over 31 batches of ~2 ms. Run with
 //! `cargo bench --bench stiffness`.
 #![allow(non_snake_case)]
@@ -59,8 +61,8 @@ fn main() {
     println!("machine: {cpu}, {cores} cores");
     println!("method: median (min) over {BATCHES} batches of ~2 ms; ns per call");
     println!();
-    println!("| scene | vessel nodes | unknowns | warm solve [ns] | K_nodes [ns] | K_body (incl. K_nodes) [ns] |");
-    println!("|---|---:|---:|---:|---:|---:|");
+    println!("| scene | vessel nodes | unknowns | warm solve [ns] | K_nodes [ns] | K_body (incl. K_nodes) [ns] | coupled K_body [ns] |");
+    println!("|---|---:|---:|---:|---:|---:|---:|");
     let openfast = EnvironmentSettings {
         depth: Some(320.0),
         rho: Some(1025.0),
@@ -92,15 +94,24 @@ fn main() {
             let k = eq.vessel_stiffness(&solution).expect("K_nodes");
             black_box(body_stiffness(&k, &solution, &system, [0.0; 3]));
         });
+        eq.body_structure();
+        let coupled = time(|| {
+            black_box(
+                eq.coupled_stiffness(&solution, &[[0.0; 3]])
+                    .expect("coupled"),
+            );
+        });
         println!(
-            "| {name} | {} | {unknowns} | {:.0} ({:.0}) | {:.0} ({:.0}) | {:.0} ({:.0}) |",
+            "| {name} | {} | {unknowns} | {:.0} ({:.0}) | {:.0} ({:.0}) | {:.0} ({:.0}) | {:.0} ({:.0}) |",
             vessels.len(),
             warm.0,
             warm.1,
             nodes.0,
             nodes.1,
             body.0,
-            body.1
+            body.1,
+            coupled.0,
+            coupled.1
         );
     }
 }
