@@ -40,6 +40,8 @@ pub struct FarmResult {
     pub stiffness: Timing,
     /// Stored 6x6 blocks of the coupled stiffness (of M^2 possible).
     pub blocks: usize,
+    /// The outer Jacobian's half-bandwidths (lower, upper) after ordering.
+    pub bandwidths: (usize, usize),
 }
 
 /// Median and minimum of `samples` calls of `call`, each timed alone (for calls that need an
@@ -136,6 +138,7 @@ pub fn measure(scene: &FarmScene, budget: Budget) -> Result<FarmResult, String> 
         cold_iterations,
         stiffness,
         blocks,
+        bandwidths: eq.bandwidths(),
     })
 }
 

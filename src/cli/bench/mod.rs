@@ -78,7 +78,7 @@ fn farms_section(
          6M x 6M body stiffness at rest (`Equilibrium::coupled_stiffness`, the outer Jacobian's \
          factorisation included; its structure, found once per system, not), stored as the \
          6x6 blocks of coupled bodies. Medians (min) of the same batches as above; per body: \
-         the median divided by the number of bodies.\n\n| farm | bodies | nodes | elements | outer unknowns | \
+         the median divided by the number of bodies.\n\n| farm | bodies | nodes | elements | outer unknowns (bandwidths) | \
          warm step [us] | per body | cold solve [us] | per body | stiffness [us] | per body | \
          K blocks stored (of M^2) | iterations warm, cold |\n\
          |---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
@@ -87,12 +87,14 @@ fn farms_section(
     for r in results {
         let m = r.bodies as f64;
         out.push_str(&format!(
-            "| {} | {} | {} | {} | {} | {} ({}) | {} | {} ({}) | {} | {} ({}) | {} | {} ({}) | {}, {} |\n",
+            "| {} | {} | {} | {} | {} ({}/{}) | {} ({}) | {} | {} ({}) | {} | {} ({}) | {} | {} ({}) | {}, {} |\n",
             r.name,
             r.bodies,
             r.nodes,
             r.elements,
             r.unknowns,
+            r.bandwidths.0,
+            r.bandwidths.1,
             us(r.warm.median),
             us(r.warm.min),
             us(r.warm.median / m),
