@@ -377,6 +377,12 @@ fn cli_moves_bodies_by_id_and_reports_each_body() {
 #[test]
 fn cli_pose_errors_are_clear() {
     let path = deck_path("three_bodies.map");
+    let (code, out, err) = msqs(&["check", &path]);
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        out.contains("bodies (3): 1 (nodes 1 2 3), 2 (nodes 4 5 6 7), east (nodes 8 9 10)"),
+        "{out}"
+    );
     for (pose, wanted) in [
         ("1,2,3,0,0,0", "the deck has 3 bodies; say which one"),
         (

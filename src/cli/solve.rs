@@ -143,6 +143,19 @@ pub fn check(args: &CheckArgs) -> Result<ExitCode, String> {
         .map(|e| e.id.to_string())
         .collect();
     outln!("elements that may rest on the seabed: {}", list(&seabed));
+    let bodies: Vec<String> = system
+        .bodies
+        .iter()
+        .map(|b| {
+            let nodes: Vec<String> = b
+                .nodes
+                .iter()
+                .map(|&k| system.nodes[k].id.to_string())
+                .collect();
+            format!("{} (nodes {})", b.id, nodes.join(" "))
+        })
+        .collect();
+    outln!("bodies ({}): {}", bodies.len(), list(&bodies));
     if system.unknowns.is_empty() {
         outln!("no outer loop: every element is solved on its own");
     }
