@@ -75,16 +75,19 @@ pub fn default_bodies(system_vessel_nodes: Vec<usize>) -> Vec<Body> {
 /// Moves every body's Vessel nodes to where `poses` (one per body, in `System::bodies`
 /// order) put them.
 pub fn place_bodies(equilibrium: &mut Equilibrium, poses: &[Pose]) -> Result<(), SolveError> {
-    let bodies = equilibrium.system().bodies.clone();
-    if poses.len() != bodies.len() {
+    let count = equilibrium.system().bodies.len();
+    if poses.len() != count {
         return Err(SolveError::BadInput {
-            message: format!("{} poses for {} bodies", poses.len(), bodies.len()),
+            message: format!("{} poses for {count} bodies", poses.len()),
         });
     }
-    for (body, pose) in bodies.iter().zip(poses) {
-        for &k in &body.nodes {
-            let p = body.place(pose, equilibrium.system().nodes[k].position);
-            equilibrium.set_position(k, p)?;
+    for (b, pose) in poses.iter().enumerate() {
+        for k in 0..equilibrium.system().bodies[b].nodes.len() {
+            let system = equilibrium.system();
+            let body = &system.bodies[b];
+            let node = body.nodes[k];
+            let p = body.place(pose, system.nodes[node].position);
+            equilibrium.set_position(node, p)?;
         }
     }
     Ok(())
