@@ -17,6 +17,8 @@ pub const FARM_MOVE: f64 = 0.1;
 /// One farm to time.
 pub struct FarmScene {
     pub name: String,
+    /// The deck (`msqs farm`'s text), for the FMU.
+    pub deck: String,
     pub rows: usize,
     pub cols: usize,
     pub buoys: bool,
@@ -42,6 +44,9 @@ pub struct FarmResult {
     pub blocks: usize,
     /// The outer Jacobian's half-bandwidths (lower, upper) after ordering.
     pub bandwidths: (usize, usize),
+    /// One FMU step (pose inputs): every body's x set FARM_MOVE out or back, fmi2DoStep,
+    /// every body load read.
+    pub fmu_step: Timing,
 }
 
 /// Median and minimum of `samples` calls of `call`, each timed alone (for calls that need an
@@ -139,6 +144,7 @@ pub fn measure(scene: &FarmScene, budget: Budget) -> Result<FarmResult, String> 
         stiffness,
         blocks,
         bandwidths: eq.bandwidths(),
+        fmu_step: fmu_step(scene, budget)?,
     })
 }
 
@@ -163,6 +169,7 @@ pub fn scene(rows: usize, cols: usize, buoys: bool) -> Result<FarmScene, String>
     let system = System::from_deck(&parsed.deck, &Default::default(), &mut Vec::new())
         .map_err(|e| format!("farm deck: {e}"))?;
     Ok(FarmScene {
+        deck: farm.clone(),
         name: format!(
             "{rows} x {cols}, shared lines{}",
             if buoys { " + buoys" } else { "" }
@@ -258,5 +265,70 @@ pub fn moorpy(deck: &str, system: &System, samples: usize) -> Result<MoorPyResul
         warm_us: number("warm_us")?,
         stiffness_us: number("stiffness_us")?,
         load_difference: difference,
+    })
+}
+
+/// One co-simulation step of the farm's FMU instance (`fmu-build --inputs pose`, in process:
+/// the state machine behind the C exports): fmi2SetReal of every pose input (each body's x
+/// FARM_MOVE out, then back), fmi2DoStep, fmi2GetReal of every body load.
+fn fmu_step(scene: &FarmScene, budget: Budget) -> Result<Timing, String> {
+    use super::skipped::{check, Resources};
+    use msqs::fmi::instance::{build_system, Instance, Status};
+    use msqs::fmi::variables::{self, Binding, BuildOptions, InputMode};
+    let options = BuildOptions {
+        input_mode: InputMode::Pose,
+        depth: None,
+        rho: None,
+        g: None,
+        deck_file: "farm.dat".to_string(),
+    };
+    let parsed = msqs::deck::parse(&scene.deck).map_err(|e| format!("{}: {e}", scene.name))?;
+    let system = build_system(&parsed.deck, &options)?;
+    let table = variables::variables(&system, &options);
+    let guid = variables::guid(&scene.deck, &options, &table);
+    let resources = Resources::new(&options.deck_file, &scene.deck, &options)?;
+    let inputs: Vec<(u32, usize)> = table
+        .iter()
+        .filter_map(|v| match v.binding {
+            Binding::Pose { dof } => Some((v.value_reference, dof)),
+            _ => None,
+        })
+        .collect();
+    let loads: Vec<u32> = table
+        .iter()
+        .filter(|v| matches!(v.binding, Binding::BodyLoad { .. }))
+        .map(|v| v.value_reference)
+        .collect();
+    if inputs.len() != 6 * system.bodies.len() || loads.len() != 6 * system.bodies.len() {
+        return Err(format!(
+            "{}: the FMU has {} pose inputs and {} body loads for {} bodies",
+            scene.name,
+            inputs.len(),
+            loads.len(),
+            system.bodies.len()
+        ));
+    }
+    let input_vrs: Vec<u32> = inputs.iter().map(|v| v.0).collect();
+    let rest = vec![0.0; inputs.len()];
+    let moved: Vec<f64> = inputs
+        .iter()
+        .map(|&(_, dof)| if dof % 6 == 0 { FARM_MOVE } else { 0.0 })
+        .collect();
+    let logger = Box::new(|_: Status, _: &str, _: &str| {});
+    let mut instance = Instance::instantiate("bench", &guid, resources.path(), logger, false)?;
+    check("setup", instance.setup_experiment(0.0))?;
+    check("init", instance.enter_initialization_mode())?;
+    check("init", instance.exit_initialization_mode())?;
+    let mut out_loads = vec![0.0; loads.len()];
+    let (mut t, dt, mut out) = (0.0, 0.01, true);
+    time(budget, || {
+        let values = if out { &moved } else { &rest };
+        out = !out;
+        check("fmi2SetReal", instance.set_real(&input_vrs, values))?;
+        check("fmi2DoStep", instance.do_step(t, dt))?;
+        t += dt;
+        check("fmi2GetReal", instance.get_real(&loads, &mut out_loads))?;
+        std::hint::black_box(&out_loads);
+        Ok(())
     })
 }

@@ -77,17 +77,20 @@ fn farms_section(
          (`place_bodies` + `solve`); *cold*: from the deck's guesses; *stiffness*: the coupled \
          6M x 6M body stiffness at rest (`Equilibrium::coupled_stiffness`, the outer Jacobian's \
          factorisation included; its structure, found once per system, not), stored as the \
-         6x6 blocks of coupled bodies. Medians (min) of the same batches as above; per body: \
+         6x6 blocks of coupled bodies; *FMU step*: the farm's FMU (`fmu-build --inputs pose`) \
+         in process, every body's `platform[ID].x` set {} m out or back, fmi2DoStep, every \
+         `platform[ID].Fx .. .Mz` read. Medians (min) of the same batches as above; per body: \
          the median divided by the number of bodies.\n\n| farm | bodies | nodes | elements | outer unknowns (bandwidths) | \
          warm step [us] | per body | cold solve [us] | per body | stiffness [us] | per body | \
-         K blocks stored (of M^2) | iterations warm, cold |\n\
-         |---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
+         K blocks stored (of M^2) | FMU step [us] | per body | iterations warm, cold |\n\
+         |---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
+        farm::FARM_MOVE,
         farm::FARM_MOVE
     ));
     for r in results {
         let m = r.bodies as f64;
         out.push_str(&format!(
-            "| {} | {} | {} | {} | {} ({}/{}) | {} ({}) | {} | {} ({}) | {} | {} ({}) | {} | {} ({}) | {}, {} |\n",
+            "| {} | {} | {} | {} | {} ({}/{}) | {} ({}) | {} | {} ({}) | {} | {} ({}) | {} | {} ({}) | {} ({}) | {} | {}, {} |\n",
             r.name,
             r.bodies,
             r.nodes,
@@ -106,6 +109,9 @@ fn farms_section(
             us(r.stiffness.median / m),
             r.blocks,
             r.bodies * r.bodies,
+            us(r.fmu_step.median),
+            us(r.fmu_step.min),
+            us(r.fmu_step.median / m),
             r.warm_iterations,
             r.cold_iterations
         ));

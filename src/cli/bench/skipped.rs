@@ -83,26 +83,28 @@ pub struct StepResult {
 }
 
 /// A directory with the FMU's resources (build.txt and the deck), removed on drop.
-struct Resources(PathBuf);
+pub struct Resources(PathBuf);
 
 impl Resources {
-    fn new(scene: &StepScene, options: &BuildOptions) -> Result<Resources, String> {
-        let dir = std::env::temp_dir().join(format!(
-            "msqs-bench-{}-{}",
-            std::process::id(),
-            scene.deck_file
-        ));
+    /// Writes `deck_text` as `deck_file` and build.txt for `options`.
+    pub fn new(
+        deck_file: &str,
+        deck_text: &str,
+        options: &BuildOptions,
+    ) -> Result<Resources, String> {
+        let dir =
+            std::env::temp_dir().join(format!("msqs-bench-{}-{}", std::process::id(), deck_file));
         std::fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
         let write = |name: &str, text: &str| {
             let path = dir.join(name);
             std::fs::write(&path, text).map_err(|e| format!("{}: {e}", path.display()))
         };
         write(variables::BUILD_OPTIONS_FILE, &options.to_text())?;
-        write(scene.deck_file, scene.deck_text)?;
+        write(deck_file, deck_text)?;
         Ok(Resources(dir))
     }
 
-    fn path(&self) -> &Path {
+    pub fn path(&self) -> &Path {
         &self.0
     }
 }
@@ -113,7 +115,7 @@ impl Drop for Resources {
     }
 }
 
-fn check(what: &str, r: Result<Status, msqs::fmi::instance::Failure>) -> Result<(), String> {
+pub fn check(what: &str, r: Result<Status, msqs::fmi::instance::Failure>) -> Result<(), String> {
     match r {
         Ok(Status::Ok) | Ok(Status::Warning) => Ok(()),
         Ok(status) => Err(format!("{what}: {status:?}")),
@@ -134,7 +136,7 @@ pub fn measure(scene: &StepScene, budget: Budget) -> Result<StepResult, String> 
     let system = build_system(&parsed.deck, &options)?;
     let table = variables::variables(&system, &options);
     let guid = variables::guid(scene.deck_text, &options, &table);
-    let resources = Resources::new(scene, &options)?;
+    let resources = Resources::new(scene.deck_file, scene.deck_text, &options)?;
     let of = |f: &dyn Fn(&Binding) -> bool| -> Vec<(u32, Binding, Option<f64>)> {
         table
             .iter()
