@@ -296,3 +296,101 @@ pub fn body_stiffness(
     }
     K
 }
+
+/// How the solution moves along one vessel motion (see [`Equilibrium::rates_along`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Rates {
+    /// d(position) of every node [m per unit of the motion] (the motion itself at the Vessel
+    /// nodes, 0 at Fix nodes and prescribed coordinates).
+    pub nodes: Vec<[f64; 3]>,
+    /// d(unstretched length) of every element (0 unless iterated).
+    pub lengths: Vec<f64>,
+}
+
+impl Equilibrium {
+    /// How every node position and iterated length moves when the Vessel nodes move by
+    /// `motion` (one [f64; 3] per node; only the Vessel nodes' entries are read): the same
+    /// implicit differentiation as [`Equilibrium::vessel_stiffness_and_rates`], du = -R_u^-1
+    /// R_x dx, for this one direction: one solve instead of one per vessel coordinate, so its
+    /// cost does not grow with the number of Vessel nodes. `solution` must be the last
+    /// solution this equilibrium returned.
+    pub fn rates_along(
+        &mut self,
+        solution: &Solution,
+        motion: &[[f64; 3]],
+    ) -> Result<Rates, SolveError> {
+        if solution.positions.as_slice() != self.positions() {
+            return Err(SolveError::BadInput {
+                message: "the rates need the solution of the last solve".to_string(),
+            });
+        }
+        let system = self.system();
+        let vessel: Vec<bool> = system
+            .nodes
+            .iter()
+            .map(|n| n.kind == crate::deck::NodeKind::Vessel)
+            .collect();
+        let mut nodes: Vec<[f64; 3]> = (0..system.nodes.len())
+            .map(|k| if vessel[k] { motion[k] } else { [0.0; 3] })
+            .collect();
+        let mut lengths = vec![0.0; system.elements.len()];
+        let m = system.unknowns.len();
+        if m == 0 {
+            return Ok(Rates { nodes, lengths });
+        }
+        if !self.jacobian.is_factored() {
+            self.jacobian.factor().map_err(|_| SolveError::Singular {
+                unknown: "an outer unknown (at the solution)".to_string(),
+            })?;
+        }
+        let system = self.system();
+        let layout = &self.layout;
+        // R_x dx, element by element (rows: the equations at the element's ends).
+        let mut z = vec![0.0; m];
+        for (i, e) in system.elements.iter().enumerate() {
+            if !(vessel[e.fairlead] || vessel[e.anchor]) {
+                continue;
+            }
+            let state = &solution.elements[i];
+            let props = crate::catenary::LineProperties {
+                L: state.L,
+                ..e.properties
+            };
+            let g = state.force_gradients(&props);
+            for (row_node, block) in [(e.fairlead, &g.fairlead), (e.anchor, &g.anchor)] {
+                for (a, row) in block.iter().enumerate() {
+                    let Some(q) = layout.equation_row[row_node][a] else {
+                        continue;
+                    };
+                    if a == 2 && resting(&self.resting, row_node) {
+                        continue;
+                    }
+                    for (col_node, sign) in [(e.fairlead, 1.0), (e.anchor, -1.0)] {
+                        if vessel[col_node] {
+                            let d = motion[col_node];
+                            z[q] += sign * row.iter().zip(&d).map(|(g, x)| g * x).sum::<f64>();
+                        }
+                    }
+                }
+            }
+        }
+        self.jacobian
+            .solve(&mut z)
+            .map_err(|e| SolveError::BadInput {
+                message: format!("rates: {e}"),
+            })?;
+        for (node, columns) in layout.position_column.iter().enumerate() {
+            for (b, column) in columns.iter().enumerate() {
+                if let Some(c) = column {
+                    nodes[node][b] = -z[*c];
+                }
+            }
+        }
+        for (element, column) in layout.length_column.iter().enumerate() {
+            if let Some(c) = column {
+                lengths[element] = -z[*c];
+            }
+        }
+        Ok(Rates { nodes, lengths })
+    }
+}

@@ -3,8 +3,9 @@
 //! With respect to the inputs the derivatives are analytic, by implicit differentiation of the
 //! converged equations (`stiffness.rs`, `body.rs`): the vessel loads are -K_nodes dx, body i's
 //! load -sum_j K_ij (dt_j, dphi_j) over the bodies j coupled to it (the coupled body stiffness's
-//! non-zero blocks; dphi_j the small global rotation of body j's Euler-angle rates); the solved Connect coordinates and lengths move by du = -R_u^-1 R_x dx,
-//! and each element's results follow from its end-force sensitivities
+//! non-zero blocks; dphi_j the small global rotation of body j's Euler-angle rates); the
+//! solved Connect coordinates and lengths move by du = -R_u^-1 R_x dx for the seeded direction
+//! dx alone (one banded solve, `Equilibrium::rates_along`), and each element's results follow from its end-force sensitivities
 //! (`ElementSolution::result_rates`). `K[i,j]` (a second derivative of the loads) and every
 //! output with respect to a parameter (in initialization mode: the unstretched lengths,
 //! depth, rho, g, the reference point) are internal central differences, Richardson-
@@ -20,6 +21,7 @@
 use super::instance::{euler_rate_axis, Failure, Instance, Need, Phase, Status};
 use super::variables::{Binding, Causality, LineQuantity, VarType};
 use crate::catenary::LineProperties;
+use crate::stiffness::Rates;
 
 /// The step of the central differences, relative to a known's scale.
 const STEP: f64 = 1e-5;
@@ -109,36 +111,39 @@ impl Instance {
             |i: &usize| matches!(self.variables[*i].binding, Binding::Stiffness { .. });
         let (stiffness, others): (Vec<usize>, Vec<usize>) =
             unknowns.iter().partition(|i| is_stiffness(i));
-        let mut rates = vec![0.0; self.variables.len()];
+        let mut rates_out = vec![0.0; self.variables.len()];
         if !inputs.is_empty() && !others.is_empty() {
             // Only what the unknowns need: the body loads the coupled body stiffness, the vessel
-            // loads K_nodes, the rest the node and length rates too.
+            // loads K_nodes, the rest how the solution moves along this one direction.
             let mut needs = Vec::new();
+            let mut along = false;
             for &u in &others {
-                let need = match self.variables[u].binding {
-                    Binding::BodyLoad { .. } => Need::Bodies,
-                    Binding::VesselLoad { .. } => Need::Nodes,
-                    _ => Need::Rates,
-                };
-                if !needs.contains(&need) {
-                    needs.push(need);
+                match self.variables[u].binding {
+                    Binding::BodyLoad { .. } => needs.push(Need::Bodies),
+                    Binding::VesselLoad { .. } => needs.push(Need::Nodes),
+                    _ => along = true,
                 }
             }
-            if needs.contains(&Need::Rates) {
-                needs.retain(|n| *n != Need::Nodes);
-            }
-            for need in needs {
-                self.linearize(F, need)?;
+            needs.dedup();
+            for need in [Need::Bodies, Need::Nodes] {
+                if needs.contains(&need) {
+                    self.linearize(F, need)?;
+                }
             }
             let motion = self.motion(&inputs);
+            let rates = if along {
+                Some(self.rates_along(F, &motion)?)
+            } else {
+                None
+            };
             for &u in &others {
-                rates[u] += self.analytic_rate(u, &motion);
+                rates_out[u] += self.analytic_rate(u, &motion, rates.as_ref());
             }
         }
         if !parameters.is_empty() && !others.is_empty() {
             let d = self.central_difference(F, &parameters, &others)?;
             for (&u, x) in others.iter().zip(d) {
-                rates[u] += x;
+                rates_out[u] += x;
             }
         }
         let any_known = !(inputs.is_empty() && parameters.is_empty());
@@ -146,11 +151,11 @@ impl Instance {
             let all: Vec<(usize, f64)> = inputs.iter().chain(&parameters).copied().collect();
             let d = self.central_difference(F, &all, &stiffness)?;
             for (&u, x) in stiffness.iter().zip(d) {
-                rates[u] += x;
+                rates_out[u] += x;
             }
         }
         for (slot, &u) in dv_unknown.iter_mut().zip(&unknowns) {
-            *slot = rates[u];
+            *slot = rates_out[u];
         }
         Ok(status)
     }
@@ -208,12 +213,31 @@ impl Instance {
         m
     }
 
-    /// d(output `unknown`) for the vessel motion `m`, analytic.
-    fn analytic_rate(&self, unknown: usize, m: &Motion) -> f64 {
-        let l = self.linearization.as_ref().expect("linearized");
+    /// How the nodes and lengths move along the vessel motion `m` (one solve).
+    fn rates_along(&mut self, function: &str, m: &Motion) -> Result<Rates, Failure> {
+        let mut per_node = vec![[0.0; 3]; self.equilibrium.system().nodes.len()];
+        for (k, &v) in self.index.vessel_nodes.iter().enumerate() {
+            per_node[v] = [m.dx[3 * k], m.dx[3 * k + 1], m.dx[3 * k + 2]];
+        }
+        let solution = self
+            .solution
+            .as_ref()
+            .ok_or_else(|| Failure::error(format!("{function}: there is no solution yet")))?;
+        self.equilibrium
+            .rates_along(solution, &per_node)
+            .map_err(|e| Failure::error(format!("{function}: {e}")))
+    }
+
+    /// d(output `unknown`) for the vessel motion `m`, analytic (`rates`: how the nodes and
+    /// lengths move along it, for the element and node outputs).
+    fn analytic_rate(&self, unknown: usize, m: &Motion, rates: Option<&Rates>) -> f64 {
+        let linearized = || self.linearization.as_ref().expect("linearized");
         if let Binding::BodyLoad { dof } = self.variables[unknown].binding {
             // -sum_j K_ij q_j over the bodies j coupled to body i.
-            let body = l.body.as_ref().expect("linearized for the body loads");
+            let body = linearized()
+                .body
+                .as_ref()
+                .expect("linearized for the body loads");
             let (i, r) = (dof / 6, dof % 6);
             let mut rate = 0.0;
             for (&j, block) in body.coupled[i].iter().zip(&body.blocks[i]) {
@@ -223,32 +247,22 @@ impl Instance {
             }
             return rate;
         }
-        let k_nodes = l.nodes.as_ref().expect("linearized for the node outputs");
         let solution = self.solution.as_ref().expect("solved");
         let system = self.equilibrium.system();
-        let slot = |node: usize| k_nodes.nodes.iter().position(|&v| v == node);
-        // d(position of node) and d(length of element), summed over the vessel coordinates.
-        let node_rate = |node: usize| -> [f64; 3] {
-            let mut d = [0.0; 3];
-            for (j, dxj) in m.dx.iter().enumerate() {
-                if *dxj != 0.0 {
-                    let r = k_nodes.node_rates[j][node];
-                    for a in 0..3 {
-                        d[a] += r[a] * dxj;
-                    }
-                }
-            }
-            d
-        };
-        let length_rate = |element: usize| -> f64 {
-            m.dx.iter()
-                .enumerate()
-                .map(|(j, dxj)| k_nodes.length_rates[j][element] * dxj)
-                .sum()
-        };
+        let along = || rates.expect("the rates along the motion");
+        let node_rate = |node: usize| -> [f64; 3] { along().nodes[node] };
+        let length_rate = |element: usize| -> f64 { along().lengths[element] };
         match self.variables[unknown].binding {
             Binding::VesselLoad { node, axis } => {
-                let k = slot(node).expect("a vessel node");
+                let k_nodes = linearized()
+                    .nodes
+                    .as_ref()
+                    .expect("linearized for the vessel loads");
+                let k = k_nodes
+                    .nodes
+                    .iter()
+                    .position(|&v| v == node)
+                    .expect("a vessel node");
                 -k_nodes.matrix[3 * k + axis]
                     .iter()
                     .zip(&m.dx)

@@ -114,8 +114,6 @@ pub(super) struct Linearization {
 pub(super) enum Need {
     /// K_nodes.
     Nodes,
-    /// K_nodes with the node and length rates (directional derivatives of the element outputs).
-    Rates,
     /// The coupled body stiffness.
     Bodies,
 }
@@ -733,11 +731,6 @@ impl Instance {
             .get_or_insert_with(Linearization::default);
         let missing = match need {
             Need::Nodes => l.nodes.is_none(),
-            // Rates are empty too when there is nothing to differentiate (no vessel node).
-            Need::Rates => l
-                .nodes
-                .as_ref()
-                .is_none_or(|n| n.node_rates.is_empty() && !n.nodes.is_empty()),
             Need::Bodies => l.body.is_none(),
         };
         if !missing {
@@ -751,10 +744,10 @@ impl Instance {
             Failure::error(format!("{function}: stiffness: {e}"))
         };
         match need {
-            Need::Nodes | Need::Rates => {
+            Need::Nodes => {
                 let nodes = self
                     .equilibrium
-                    .vessel_stiffness_and_rates(solution, need == Need::Rates)
+                    .vessel_stiffness(solution)
                     .map_err(stiffness)?;
                 self.linearization
                     .get_or_insert_with(Default::default)
