@@ -494,3 +494,46 @@ fn cli_farm_stiffness_equals_central_differences_of_poses() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// `rates_along` (one solve for one direction) against the per-coordinate rates of
+/// `vessel_stiffness_and_rates` summed along the same motion.
+#[test]
+fn rates_along_a_motion_equal_the_sum_of_the_coordinate_rates() {
+    for (name, depth) in [
+        ("three_bodies.map", None),
+        ("fig8.map", None),
+        ("clump_on_seabed.map", None),
+        ("fig4.map", None),
+    ] {
+        let s = system(&deck_text(name), depth);
+        let mut eq = Equilibrium::new(s.clone());
+        let sol = eq.solve().unwrap();
+        let k = eq.vessel_stiffness_and_rates(&sol, true).unwrap();
+        let mut motion = vec![[0.0; 3]; s.nodes.len()];
+        for (j, &v) in k.nodes.iter().enumerate() {
+            motion[v] = [0.3 + j as f64, -0.7 * j as f64, 0.2];
+        }
+        let along = eq.rates_along(&sol, &motion).unwrap();
+        for node in 0..s.nodes.len() {
+            for a in 0..3 {
+                let sum: f64 = (0..3 * k.nodes.len())
+                    .map(|j| k.node_rates[j][node][a] * motion[k.nodes[j / 3]][j % 3])
+                    .sum();
+                let got = along.nodes[node][a];
+                assert!(
+                    (got - sum).abs() <= 1e-9 * (1.0 + sum.abs()),
+                    "{name} {node} {a}: {got} {sum}"
+                );
+            }
+        }
+        for e in 0..s.elements.len() {
+            let sum: f64 = (0..3 * k.nodes.len())
+                .map(|j| k.length_rates[j][e] * motion[k.nodes[j / 3]][j % 3])
+                .sum();
+            assert!(
+                (along.lengths[e] - sum).abs() <= 1e-9 * (1.0 + sum.abs()),
+                "{name} L{e}"
+            );
+        }
+    }
+}
