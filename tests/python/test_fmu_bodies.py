@@ -189,15 +189,9 @@ def test_fmu2slave_steps_and_derivatives(three_fmu, msqs_bin, tmp_path):
     fmu.freeInstance()
 
 
-def _has_farm(msqs_bin):
-    return subprocess.run([str(msqs_bin), "farm", "--help"], capture_output=True).returncode == 0
-
-
 def test_farm_3x3_shared_fmu(msqs_bin, tmp_path):
     """The issue's done-when: msqs farm --rows 3 --cols 3 --shared, fmu-build --inputs pose:
     54 inputs, fmpy validate accepts it, and it steps."""
-    if not _has_farm(msqs_bin):
-        pytest.skip("msqs farm is not on this branch yet")
     deck = tmp_path / "farm.dat"
     _run([str(msqs_bin), "farm", "--rows", "3", "--cols", "3", "--shared", "-o", str(deck)])
     fmu_path = tmp_path / "farm.fmu"
@@ -216,3 +210,7 @@ def test_farm_3x3_shared_fmu(msqs_bin, tmp_path):
                           output=[n for n in (v.name for v in md.modelVariables)
                                   if n.endswith(".Fx") and n.startswith("platform")])
     assert len(result) == 3 and all(np.isfinite(result[n]).all() for n in result.dtype.names)
+    # Body 1 moved 2 m in x: its surge load changes (it pulls back), the far corner's does not.
+    assert inputs[0] == "platform[1].x"
+    assert result["platform[1].Fx"][-1] < result["platform[1].Fx"][0] - 1e3
+    assert abs(result["platform[9].Fx"][-1] - result["platform[9].Fx"][0]) < 1e-6
