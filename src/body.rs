@@ -112,79 +112,32 @@ pub fn body_loads(solution: &Solution, system: &System, references: &[[f64; 3]])
         .collect()
 }
 
-/// For each body, the bodies it is coupled to (itself included), ascending: through a line
-/// between them, or through outer unknowns (Connect coordinates, iterated lengths, equations
-/// of given node forces) that lines from both of them reach. From the deck's structure alone.
+/// For each body, the bodies it is coupled to (itself included), ascending: those whose lines
+/// are in one element group with its own ([`System::element_groups`]: joined through Connect
+/// nodes, nodes with a given force or iterated lengths' equations), a line between two bodies
+/// among them. From the deck's structure alone.
 pub fn coupling(system: &System) -> Vec<Vec<usize>> {
-    let n_nodes = system.nodes.len();
     let owner = owners(system);
-    // Union-find over the nodes with unknowns or equations, and the iterated lengths.
-    let item = |node: usize| {
-        let n = &system.nodes[node];
-        n.iterated.iter().any(|&i| i) || n.force.iter().any(|f| f.is_some())
-    };
-    let mut parent: Vec<usize> = (0..n_nodes + system.elements.len()).collect();
-    fn find(parent: &mut [usize], mut a: usize) -> usize {
-        while parent[a] != a {
-            parent[a] = parent[parent[a]];
-            a = parent[a];
-        }
-        a
-    }
-    let union = |parent: &mut Vec<usize>, a: usize, b: usize| {
-        let (ra, rb) = (find(parent, a), find(parent, b));
-        if ra != rb {
-            parent[ra] = rb;
-        }
-    };
-    let members = |i: usize, e: &crate::model::Element| {
-        let mut m = Vec::with_capacity(3);
-        for node in [e.anchor, e.fairlead] {
-            if item(node) {
-                m.push(node);
-            }
-        }
-        if e.length_iterated {
-            m.push(n_nodes + i);
-        }
-        m
-    };
+    let group = system.element_groups();
+    let mut by_group: std::collections::BTreeMap<usize, std::collections::BTreeSet<usize>> =
+        Default::default();
     for (i, e) in system.elements.iter().enumerate() {
-        let m = members(i, e);
-        for w in m.windows(2) {
-            union(&mut parent, w[0], w[1]);
+        for b in [owner[e.anchor], owner[e.fairlead]].into_iter().flatten() {
+            by_group.entry(group[i]).or_default().insert(b);
         }
     }
-    let n_bodies = system.bodies.len();
-    let mut direct = vec![std::collections::BTreeSet::new(); n_bodies];
-    let mut reach = vec![std::collections::BTreeSet::new(); n_bodies];
-    for (i, e) in system.elements.iter().enumerate() {
-        let ends = [owner[e.anchor], owner[e.fairlead]];
-        for b in ends.iter().flatten() {
-            for other in ends.iter().flatten() {
-                direct[*b].insert(*other);
-            }
-            for m in members(i, e) {
-                let root = find(&mut parent, m);
-                reach[*b].insert(root);
-            }
-        }
-    }
-    let mut by_component: std::collections::BTreeMap<usize, Vec<usize>> = Default::default();
-    for (b, roots) in reach.iter().enumerate() {
-        for &r in roots {
-            by_component.entry(r).or_default().push(b);
-        }
-    }
-    for bodies in by_component.values() {
+    let mut coupled = vec![std::collections::BTreeSet::new(); system.bodies.len()];
+    for bodies in by_group.values() {
         for &a in bodies {
-            direct[a].extend(bodies.iter().copied());
+            coupled[a].extend(bodies.iter().copied());
         }
     }
-    (0..n_bodies)
-        .map(|b| {
-            direct[b].insert(b);
-            direct[b].iter().copied().collect()
+    coupled
+        .into_iter()
+        .enumerate()
+        .map(|(b, mut set)| {
+            set.insert(b);
+            set.into_iter().collect()
         })
         .collect()
 }
@@ -206,27 +159,15 @@ pub struct BodyStructure {
 impl BodyStructure {
     fn new(system: &System, layout: &crate::equilibrium::Layout) -> BodyStructure {
         let m = system.unknowns.len();
-        let mut parent: Vec<usize> = (0..m).collect();
-        fn find(parent: &mut [usize], mut a: usize) -> usize {
-            while parent[a] != a {
-                parent[a] = parent[parent[a]];
-                a = parent[a];
-            }
-            a
-        }
+        let mut sets = crate::model::DisjointSets::new(m);
         for (i, e) in system.elements.iter().enumerate() {
-            layout.for_each_entry(e.anchor, e.fairlead, i, |r, c| {
-                let (a, b) = (find(&mut parent, r), find(&mut parent, c));
-                if a != b {
-                    parent[a] = b;
-                }
-            });
+            layout.for_each_entry(e.anchor, e.fairlead, i, |r, c| sets.union(r, c));
         }
         // Each set's hull of indices (rows and columns share 0..m), then overlapping hulls
         // merged: every window holds whole sets only.
         let mut hull: Vec<Option<(usize, usize)>> = vec![None; m];
         for k in 0..m {
-            let root = find(&mut parent, k);
+            let root = sets.find(k);
             let h = hull[root].get_or_insert((k, k + 1));
             h.0 = h.0.min(k);
             h.1 = h.1.max(k + 1);
@@ -341,11 +282,7 @@ impl Equilibrium {
         solution: &Solution,
         references: &[[f64; 3]],
     ) -> Result<CoupledStiffness, SolveError> {
-        if solution.positions.as_slice() != self.positions() {
-            return Err(SolveError::BadInput {
-                message: "the stiffness needs the solution of the last solve".to_string(),
-            });
-        }
+        self.factor_at(solution)?;
         let n_bodies = self.system().bodies.len();
         if references.len() != n_bodies {
             return Err(SolveError::BadInput {
@@ -356,11 +293,6 @@ impl Equilibrium {
             });
         }
         let m = self.system().unknowns.len();
-        if m > 0 && !self.jacobian.is_factored() {
-            self.jacobian.factor().map_err(|_| SolveError::Singular {
-                unknown: "an outer unknown (at the solution)".to_string(),
-            })?;
-        }
         let system = self.system();
         let layout = &self.layout;
         let structure = self.body_structure();

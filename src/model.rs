@@ -350,6 +350,64 @@ impl System {
     }
 }
 
+impl System {
+    /// The element groups coupled through the nodes with unknowns or equations (Connect nodes,
+    /// nodes with a given force): a group index per element. Elements of different groups
+    /// share no outer unknown or equation, so neither moves the other's results.
+    pub fn element_groups(&self) -> Vec<usize> {
+        let n = self.elements.len();
+        let mut sets = DisjointSets::new(n);
+        let joint = |node: usize| {
+            let n = &self.nodes[node];
+            n.kind == NodeKind::Connect
+                || n.iterated.iter().any(|&i| i)
+                || n.force.iter().any(|f| f.is_some())
+        };
+        // The first element seen at each joint; every later one joins its group.
+        let mut first_at = vec![None; self.nodes.len()];
+        for (i, e) in self.elements.iter().enumerate() {
+            for node in [e.anchor, e.fairlead] {
+                if !joint(node) {
+                    continue;
+                }
+                match first_at[node] {
+                    None => first_at[node] = Some(i),
+                    Some(j) => sets.union(i, j),
+                }
+            }
+        }
+        (0..n).map(|i| sets.find(i)).collect()
+    }
+}
+
+/// Disjoint sets of 0..n: union-find with path halving.
+pub(crate) struct DisjointSets(Vec<usize>);
+
+impl DisjointSets {
+    /// Every index in a set of its own.
+    pub(crate) fn new(n: usize) -> DisjointSets {
+        DisjointSets((0..n).collect())
+    }
+
+    /// The representative of `a`'s set.
+    pub(crate) fn find(&mut self, mut a: usize) -> usize {
+        let parent = &mut self.0;
+        while parent[a] != a {
+            parent[a] = parent[parent[a]];
+            a = parent[a];
+        }
+        a
+    }
+
+    /// Joins the sets of `a` and `b`.
+    pub(crate) fn union(&mut self, a: usize, b: usize) {
+        let (ra, rb) = (self.find(a), self.find(b));
+        if ra != rb {
+            self.0[ra] = rb;
+        }
+    }
+}
+
 fn distance(a: &[f64; 3], b: &[f64; 3]) -> f64 {
     ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
 }

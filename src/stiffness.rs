@@ -54,6 +54,22 @@ fn mat_mul(a: &[[f64; 3]; 3], b: &[[f64; 3]; 3]) -> [[f64; 3]; 3] {
 }
 
 impl Equilibrium {
+    /// Checks that `solution` is the last solution this equilibrium returned and factors the
+    /// outer Jacobian at it (once): what every implicit differentiation starts from.
+    pub(crate) fn factor_at(&mut self, solution: &Solution) -> Result<(), SolveError> {
+        if solution.positions.as_slice() != self.positions() {
+            return Err(SolveError::BadInput {
+                message: "the linearisation needs the solution of the last solve".to_string(),
+            });
+        }
+        if !self.system().unknowns.is_empty() && !self.jacobian.is_factored() {
+            self.jacobian.factor().map_err(|_| SolveError::Singular {
+                unknown: "an outer unknown (at the solution)".to_string(),
+            })?;
+        }
+        Ok(())
+    }
+
     /// K_nodes at `solution`, which must be the last solution this equilibrium returned.
     pub fn vessel_stiffness(&mut self, solution: &Solution) -> Result<NodeStiffness, SolveError> {
         self.vessel_stiffness_and_rates(solution, false)
@@ -66,17 +82,8 @@ impl Equilibrium {
         solution: &Solution,
         rates: bool,
     ) -> Result<NodeStiffness, SolveError> {
-        if solution.positions.as_slice() != self.positions() {
-            return Err(SolveError::BadInput {
-                message: "the stiffness needs the solution of the last solve".to_string(),
-            });
-        }
+        self.factor_at(solution)?;
         let m = self.system().unknowns.len();
-        if m > 0 && !self.jacobian.is_factored() {
-            self.jacobian.factor().map_err(|_| SolveError::Singular {
-                unknown: "an outer unknown (at the solution)".to_string(),
-            })?;
-        }
         let system = self.system();
         let vessels = system.vessel_nodes();
         let n = 3 * vessels.len();
@@ -319,11 +326,7 @@ impl Equilibrium {
         solution: &Solution,
         motion: &[[f64; 3]],
     ) -> Result<Rates, SolveError> {
-        if solution.positions.as_slice() != self.positions() {
-            return Err(SolveError::BadInput {
-                message: "the rates need the solution of the last solve".to_string(),
-            });
-        }
+        self.factor_at(solution)?;
         let system = self.system();
         let vessel: Vec<bool> = system
             .nodes
@@ -337,11 +340,6 @@ impl Equilibrium {
         let m = system.unknowns.len();
         if m == 0 {
             return Ok(Rates { nodes, lengths });
-        }
-        if !self.jacobian.is_factored() {
-            self.jacobian.factor().map_err(|_| SolveError::Singular {
-                unknown: "an outer unknown (at the solution)".to_string(),
-            })?;
         }
         let system = self.system();
         let layout = &self.layout;

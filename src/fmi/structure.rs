@@ -48,50 +48,13 @@ pub struct OutputDependencies {
     pub parameters: Vec<usize>,
 }
 
-/// The element groups coupled through the nodes with unknowns or equations (Connect nodes,
-/// nodes with a given force): group index per element.
-pub fn element_groups(system: &System) -> Vec<usize> {
-    let n = system.elements.len();
-    let mut parent: Vec<usize> = (0..n).collect();
-    fn root(parent: &mut [usize], mut i: usize) -> usize {
-        while parent[i] != i {
-            parent[i] = parent[parent[i]];
-            i = parent[i];
-        }
-        i
-    }
-    // The first element seen at each joint; every later one joins its group.
-    let joint = |node: usize| {
-        let n = &system.nodes[node];
-        n.kind == NodeKind::Connect
-            || n.iterated.iter().any(|&i| i)
-            || n.force.iter().any(|f| f.is_some())
-    };
-    let mut first_at = vec![None; system.nodes.len()];
-    for (i, e) in system.elements.iter().enumerate() {
-        for node in [e.anchor, e.fairlead] {
-            if !joint(node) {
-                continue;
-            }
-            match first_at[node] {
-                None => first_at[node] = Some(i),
-                Some(j) => {
-                    let (a, b) = (root(&mut parent, i), root(&mut parent, j));
-                    parent[a] = b;
-                }
-            }
-        }
-    }
-    (0..n).map(|i| root(&mut parent, i)).collect()
-}
-
 /// Every output's dependencies, in table order.
 pub fn dependencies(
     system: &System,
     mode: InputMode,
     table: &[Variable],
 ) -> Vec<OutputDependencies> {
-    let group = element_groups(system);
+    let group = system.element_groups();
     let n_groups = system.elements.len();
     // Per group: its Vessel nodes and its elements.
     let mut group_vessels = vec![BTreeSet::new(); n_groups];
