@@ -824,44 +824,23 @@ impl BandedMatrix {
         if self.pivots[lo..hi].iter().any(|&p| p >= hi) {
             return Err(BandedError::NotABlock { lo, hi });
         }
-        let (kl, ldab) = (self.kl, self.ldab);
-        let kv = kl + self.ku;
-        for j in lo..hi - 1 {
-            let lm = kl.min(hi - 1 - j);
-            let p = self.pivots[j];
-            if p != j {
-                rhs.swap(j, p);
-            }
-            let t = rhs[j];
-            if t != 0.0 {
-                let diagonal = j * ldab + kv;
-                let multipliers = &self.data[diagonal + 1..=diagonal + lm];
-                for (b, &m) in rhs[j + 1..=j + lm].iter_mut().zip(multipliers) {
-                    *b -= m * t;
-                }
-            }
-        }
-        for j in (lo..hi).rev() {
-            let diagonal = j * ldab + kv;
-            let t = self.divide(rhs[j], j);
-            rhs[j] = t;
-            if t != 0.0 {
-                let i0 = j.saturating_sub(kv).max(lo);
-                let column = &self.data[diagonal - (j - i0)..diagonal];
-                for (b, &u) in rhs[i0..j].iter_mut().zip(column) {
-                    *b -= u * t;
-                }
-            }
-        }
+        self.forward_within(rhs, lo, hi);
+        self.backward_within(rhs, lo, hi);
         Ok(())
     }
 
     /// x <- L^-1 P x, steps `from..n - 1` (LAPACK `dgbtrs`), any kl.
     fn forward(&self, rhs: &mut [f64], from: usize) {
-        let (n, kl, ldab) = (self.n, self.kl, self.ldab);
+        self.forward_within(rhs, from, self.n);
+    }
+
+    /// [`forward`](Self::forward) restricted to rows `from..to` (the multipliers into rows
+    /// from `to` on are not applied: [`solve_window`](Self::solve_window)'s blocks have none).
+    fn forward_within(&self, rhs: &mut [f64], from: usize, to: usize) {
+        let (kl, ldab) = (self.kl, self.ldab);
         let kv = kl + self.ku;
-        for j in from..n.saturating_sub(1) {
-            let lm = kl.min(n - 1 - j);
+        for j in from..to.saturating_sub(1) {
+            let lm = kl.min(to - 1 - j);
             let p = self.pivots[j];
             if p != j {
                 rhs.swap(j, p);
@@ -937,14 +916,21 @@ impl BandedMatrix {
     /// U x = y by column-oriented back substitution (upper bandwidth kv = kl + ku), for the
     /// rows `0..top` (the rows from `top` on are solved, and their columns applied).
     fn backward(&self, rhs: &mut [f64], top: usize) {
+        self.backward_within(rhs, 0, top);
+    }
+
+    /// [`backward`](Self::backward) restricted to rows `bottom..top` (the columns' entries in
+    /// rows above `bottom` are not applied: [`solve_window`](Self::solve_window)'s blocks have
+    /// none).
+    fn backward_within(&self, rhs: &mut [f64], bottom: usize, top: usize) {
         let ldab = self.ldab;
         let kv = self.kl + self.ku;
-        for j in (0..top).rev() {
+        for j in (bottom..top).rev() {
             let diagonal = j * ldab + kv;
             let t = self.divide(rhs[j], j);
             rhs[j] = t;
             if t != 0.0 {
-                let i0 = j.saturating_sub(kv);
+                let i0 = j.saturating_sub(kv).max(bottom);
                 let column = &self.data[diagonal - (j - i0)..diagonal];
                 for (b, &u) in rhs[i0..j].iter_mut().zip(column) {
                     *b -= u * t;
