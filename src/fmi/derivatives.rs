@@ -115,18 +115,14 @@ impl Instance {
         if !inputs.is_empty() && !others.is_empty() {
             // Only what the unknowns need: the body loads the coupled body stiffness, the vessel
             // loads K_nodes, the rest how the solution moves along this one direction.
-            let mut needs = Vec::new();
-            let mut along = false;
-            for &u in &others {
-                match self.variables[u].binding {
-                    Binding::BodyLoad { .. } => needs.push(Need::Bodies),
-                    Binding::VesselLoad { .. } => needs.push(Need::Nodes),
-                    _ => along = true,
-                }
-            }
-            needs.dedup();
-            for need in [Need::Bodies, Need::Nodes] {
-                if needs.contains(&need) {
+            let wants =
+                |f: fn(&Binding) -> bool| others.iter().any(|&u| f(&self.variables[u].binding));
+            let bodies = wants(|b| matches!(b, Binding::BodyLoad { .. }));
+            let nodes = wants(|b| matches!(b, Binding::VesselLoad { .. }));
+            let along =
+                wants(|b| !matches!(b, Binding::BodyLoad { .. } | Binding::VesselLoad { .. }));
+            for (wanted, need) in [(bodies, Need::Bodies), (nodes, Need::Nodes)] {
+                if wanted {
                     self.linearize(F, need)?;
                 }
             }
