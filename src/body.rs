@@ -93,6 +93,17 @@ pub fn place_bodies(equilibrium: &mut Equilibrium, poses: &[Pose]) -> Result<(),
     Ok(())
 }
 
+/// Each body's displaced reference point c + t at `poses` (one per body, in order) [m]: what
+/// [`body_loads`] and [`Equilibrium::coupled_stiffness`] take the moments about.
+pub fn references(system: &System, poses: &[Pose]) -> Vec<[f64; 3]> {
+    system
+        .bodies
+        .iter()
+        .zip(poses)
+        .map(|(b, p)| b.reference_at(p))
+        .collect()
+}
+
 /// Each body's 6-DOF mooring load (Fx, Fy, Fz, Mx, My, Mz) [N, N m], moments about its
 /// displaced reference point `references[i]` [m].
 pub fn body_loads(solution: &Solution, system: &System, references: &[[f64; 3]]) -> Vec<[f64; 6]> {

@@ -4,7 +4,7 @@
 #![allow(non_snake_case)]
 #![allow(clippy::needless_range_loop)] // matrices read best with indices
 
-use msqs::body::{body_loads, coupling, place_bodies};
+use msqs::body::{body_loads, coupling, place_bodies, references};
 use msqs::deck::{self, BodyId};
 use msqs::equilibrium::Equilibrium;
 use msqs::model::{EnvironmentSettings, System};
@@ -110,16 +110,6 @@ fn fd_coupled(system: &System, poses: &[Pose]) -> Vec<Vec<f64>> {
         }
     }
     K
-}
-
-/// Each body's displaced reference point at `poses`.
-fn references(system: &System, poses: &[Pose]) -> Vec<[f64; 3]> {
-    system
-        .bodies
-        .iter()
-        .zip(poses)
-        .map(|(b, p)| b.reference_at(p))
-        .collect()
 }
 
 fn analytic_coupled(system: &System, poses: &[Pose]) -> msqs::body::CoupledStiffness {

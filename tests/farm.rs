@@ -3,8 +3,6 @@
 //! body balances at rest, the layout's symmetries hold, and bad input is refused.
 #![allow(non_snake_case)]
 
-use std::process::Command;
-
 use msqs::body::place_bodies;
 use msqs::catenary::LineProperties;
 use msqs::deck::BodyId;
@@ -14,6 +12,8 @@ use msqs::equilibrium::{Equilibrium, Solution};
 use msqs::farm::{self, Farm, FarmSpec, LineKind, Platform};
 use msqs::model::{EnvironmentSettings, System};
 use msqs::vessel::Pose;
+
+use crate::cli::msqs;
 
 fn spec(rows: usize, cols: usize, shared: bool, anchors: bool, buoys: bool) -> FarmSpec {
     FarmSpec {
@@ -285,13 +285,7 @@ fn default_spacing_keeps_the_shared_line_halfway_clear() {
 /// Each body's load (Fx, Fy, Fz, Mx, My, Mz) about its displaced reference point [N, N m],
 /// with the bodies at `poses`.
 fn body_loads(sys: &System, s: &Solution, poses: &[Pose]) -> Vec<[f64; 6]> {
-    let references: Vec<[f64; 3]> = sys
-        .bodies
-        .iter()
-        .zip(poses)
-        .map(|(b, p)| b.reference_at(p))
-        .collect();
-    msqs::body::body_loads(s, sys, &references)
+    msqs::body::body_loads(s, sys, &msqs::body::references(sys, poses))
 }
 
 /// Solves the farm with bodies moved (body index, pose); the rest at zero pose.
@@ -661,18 +655,6 @@ fn bad_input_is_refused_with_the_numbers() {
         ..spec(2, 2, false, false, false)
     });
     assert!(e.contains("Vessel node"), "{e}");
-}
-
-fn msqs(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_msqs"))
-        .args(args)
-        .output()
-        .expect("run msqs");
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
 }
 
 #[test]

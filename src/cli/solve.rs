@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use clap::Args;
-use msqs::body::{body_loads, place_bodies, CoupledStiffness};
+use msqs::body::{body_loads, place_bodies, references, CoupledStiffness};
 use msqs::catenary::{profile_point, LineProperties};
 use msqs::deck::{self, BodyId, NodeKind};
 use msqs::equilibrium::{ElementState, Equilibrium, Solution};
@@ -291,12 +291,7 @@ pub fn run(args: &SolveArgs) -> Result<ExitCode, String> {
     if let Some(n) = args.max_iterations {
         system.settings.max_iterations = n.max(1);
     }
-    let references: Vec<[f64; 3]> = system
-        .bodies
-        .iter()
-        .zip(&poses)
-        .map(|(b, p)| b.reference_at(p))
-        .collect();
+    let references = references(&system, &poses);
     let mut equilibrium = Equilibrium::new(system);
     place_bodies(&mut equilibrium, &poses).map_err(|e| e.to_string())?;
     let solution = match equilibrium.solve() {
