@@ -605,8 +605,9 @@ impl Instance {
     }
 
     /// Places the Vessel nodes where the inputs put them: each one at its input (nodes mode),
-    /// or each body's nodes by its pose about its reference point (pose mode, place_bodies).
-    fn place_vessels(&mut self, function: &str) -> Result<(), Failure> {
+    /// or each body's nodes by its pose about its reference point (pose mode, place_bodies;
+    /// `poses` from [`Instance::poses`]).
+    fn place_vessels(&mut self, function: &str, poses: &[([f64; 3], Pose)]) -> Result<(), Failure> {
         let located =
             |e: crate::equilibrium::SolveError| Failure::error(format!("{function}: {e}"));
         match self.options.input_mode {
@@ -623,7 +624,7 @@ impl Instance {
                 }
             }
             InputMode::Pose => {
-                let poses: Vec<Pose> = self.poses().into_iter().map(|(_, p)| p).collect();
+                let poses: Vec<Pose> = poses.iter().map(|&(_, p)| p).collect();
                 place_bodies(&mut self.equilibrium, &poses).map_err(located)?;
             }
         }
@@ -685,14 +686,15 @@ impl Instance {
         if self.rebuild {
             self.rebuild_system().map_err(|f| f.named(function))?;
         }
-        self.place_vessels(function)?;
+        let poses = self.poses();
+        self.place_vessels(function, &poses)?;
         match self.equilibrium.solve() {
             Ok(s) => {
                 self.solution = Some(s);
                 self.solved = true;
                 self.linearization = None;
                 self.loads = None;
-                self.solved_poses = self.poses();
+                self.solved_poses = poses;
                 Ok(Status::Ok)
             }
             Err(e) => {
