@@ -402,25 +402,15 @@ impl Equilibrium {
                     for (q, v) in &rows_q[j] {
                         z[*q] = v[d];
                     }
-                    let mut whole = false;
                     for &w in &touched {
                         let (lo, hi) = structure.windows[w];
-                        if self.jacobian.solve_window(&mut z, lo, hi).is_err() {
-                            whole = true;
-                            break;
-                        }
-                    }
-                    if whole {
-                        // (Not expected: the windows are unions of R_u's diagonal blocks.)
-                        z.iter_mut().for_each(|v| *v = 0.0);
-                        for (q, v) in &rows_q[j] {
-                            z[*q] = v[d];
-                        }
-                        self.jacobian
-                            .solve(&mut z)
-                            .map_err(|e| SolveError::BadInput {
+                        // (The windows are unions of R_u's diagonal blocks: a row interchange
+                        // cannot cross one, so this error would be a bug in the windows.)
+                        self.jacobian.solve_window(&mut z, lo, hi).map_err(|e| {
+                            SolveError::BadInput {
                                 message: format!("stiffness condensation: {e}"),
-                            })?;
+                            }
+                        })?;
                     }
                     // The coupling is symmetric: the bodies coupled to j are the rows.
                     for &i in &coupled[j] {
@@ -435,13 +425,9 @@ impl Equilibrium {
                         let mut column = blocks[i][k].column_mut(d);
                         column += sum;
                     }
-                    if whole {
-                        z.iter_mut().for_each(|v| *v = 0.0);
-                    } else {
-                        for &w in &touched {
-                            let (lo, hi) = structure.windows[w];
-                            z[lo..hi].iter_mut().for_each(|v| *v = 0.0);
-                        }
+                    for &w in &touched {
+                        let (lo, hi) = structure.windows[w];
+                        z[lo..hi].iter_mut().for_each(|v| *v = 0.0);
                     }
                 }
             }
