@@ -19,7 +19,7 @@ use std::path::PathBuf;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex};
 
-use msqs::fmi::instance::{build_system, Instance, Status};
+use msqs::fmi::instance::{build_system, Instance, Phase, Status};
 use msqs::fmi::state;
 use msqs::fmi::structure;
 use msqs::fmi::variables::{
@@ -205,7 +205,7 @@ fn central_differences(
 ) -> Vec<f64> {
     let x = get(i, k);
     let h = 1e-5 * scale_of(&table[k], x, depth);
-    let saved = i.snapshot();
+    let saved = i.snapshot().unwrap();
     let mut at = |dx: f64| {
         set(i, k, x + dx);
         let values = read(i, outputs);
@@ -433,7 +433,7 @@ fn check_structure(case: &Case, environment_step: f64) {
                 _ => 1e-3,
             };
             let h = step * scale_of(&table[known], x, depth);
-            let saved = i.snapshot();
+            let saved = i.snapshot().unwrap();
             set(i, known, x + h);
             let moved = read(i, &real_outputs);
             i.restore(&saved).unwrap();
@@ -530,7 +530,7 @@ fn corrupted_and_foreign_states_are_refused() {
     move_off_zero(&mut i, &table);
     let outputs = indices(&table, |v| v.is_continuous_output());
     let before = read(&mut i, &outputs);
-    let bytes = state::serialize(&i.snapshot());
+    let bytes = state::serialize(&i.snapshot().unwrap());
     assert!(state::deserialize(&bytes, i.guid()).is_ok());
     let mut refused = 0;
     for bit in 0..8 * bytes.len() {
@@ -553,10 +553,10 @@ fn corrupted_and_foreign_states_are_refused() {
     assert_ne!(changed, deck_text(OC3_POSE.deck));
     let (mut other, _, _) = instance_of(&OC3_POSE, &changed);
     initialize(&mut other);
-    let foreign = state::serialize(&other.snapshot());
+    let foreign = state::serialize(&other.snapshot().unwrap());
     let e = state::deserialize(&foreign, i.guid()).unwrap_err();
     assert!(e.contains("another FMU"), "{e}");
-    let f = i.restore(&other.snapshot()).unwrap_err();
+    let f = i.restore(&other.snapshot().unwrap()).unwrap_err();
     assert!(f.message.contains("another FMU"), "{}", f.message);
     // Nothing changed in the instance that refused them.
     assert_eq!(read(&mut i, &outputs), before);
@@ -579,7 +579,9 @@ fn ok(i: &mut Instance, table: &[Variable]) -> bool {
 }
 
 /// solver.on_failure = 1 (stop): Discard, Terminated, the last successful time at the step's
-/// start, outputs readable with Ok (the last good ones, solver.ok false).
+/// start, outputs readable with Ok (the last good ones, solver.ok false); then the instance is in
+/// StepFailed: fmi2DoStep and fmi2SetReal are refused (naming the failed step's time) until a
+/// state is restored, after which the run goes on.
 #[test]
 fn a_failed_pose_stops_the_run_cleanly() {
     let (mut i, table, log) = instance(&OC3_POSE);
@@ -591,17 +593,39 @@ fn a_failed_pose_stops_the_run_cleanly() {
     assert_eq!(i.do_step(0.0, 0.5).unwrap(), Status::Ok);
     let good = get(&mut i, t_fair);
     assert!(ok(&mut i, &table) && !i.terminated());
+    let before = i.snapshot().unwrap();
     set(&mut i, z, -400.0);
     let f = i.do_step(0.5, 0.5).unwrap_err();
     assert_eq!(f.status, Status::Discard);
     assert!(f.message.contains("on_failure = 1 (stop)"), "{}", f.message);
     assert!(i.terminated());
+    assert_eq!(i.phase(), Phase::StepFailed);
     assert_eq!(i.last_successful_time(), 0.5);
     let mut out = [0.0];
     assert_eq!(i.get_real(&[vr(t_fair)], &mut out).unwrap(), Status::Ok);
     assert_eq!(out[0], good);
     assert!(!ok(&mut i, &table));
-    // A solvable pose again: solved, and no longer terminated.
+    // Refused until a restore: another step (at any time) and new inputs.
+    for t in [0.5, 1.0] {
+        let f = i.do_step(t, 0.5).unwrap_err();
+        assert_eq!(f.status, Status::Error);
+        assert!(
+            f.message.contains("not allowed in the step failed state")
+                && f.message.contains("the step from t = 0.5 s failed"),
+            "{}",
+            f.message
+        );
+    }
+    assert_eq!(
+        i.set_real(&[vr(z)], &[0.0]).unwrap_err().status,
+        Status::Error
+    );
+    assert_eq!(i.phase(), Phase::StepFailed);
+    assert_eq!(i.last_successful_time(), 0.5);
+    // Restored to before the failed step: solvable again, no longer terminated.
+    i.restore(&before).unwrap();
+    assert_eq!(i.phase(), Phase::StepComplete);
+    assert!(!i.terminated());
     set(&mut i, z, 0.0);
     assert_eq!(i.do_step(0.5, 0.5).unwrap(), Status::Ok);
     assert!(ok(&mut i, &table) && !i.terminated());
@@ -610,6 +634,90 @@ fn a_failed_pose_stops_the_run_cleanly() {
         log.lock().unwrap().is_empty(),
         "the instance logs through export.rs only"
     );
+    // fmi2Reset leaves StepFailed too.
+    set(&mut i, z, -400.0);
+    assert_eq!(i.do_step(1.0, 0.5).unwrap_err().status, Status::Discard);
+    i.reset().unwrap();
+    assert_eq!(i.phase(), Phase::Instantiated);
+    assert!(!i.terminated());
+    initialize(&mut i);
+    assert_eq!(i.do_step(0.0, 0.5).unwrap(), Status::Ok);
+}
+
+/// solver.on_failure = 3 (hold quietly): a failed step completes with Ok, the reason logged
+/// with status Ok; solver.ok is the only signal. A read that makes the failed solve is Ok too.
+#[test]
+fn a_failed_pose_holds_quietly() {
+    let (mut i, table, log) = instance(&OC3_POSE);
+    set_integer(&mut i, &table, "solver.on_failure", 3);
+    initialize(&mut i);
+    let z = pose_index(&table, "platform.z");
+    let t_fair = pose_index(&table, "line[1].T_fair");
+    assert_eq!(i.do_step(0.0, 0.5).unwrap(), Status::Ok);
+    let good = get(&mut i, t_fair);
+    set(&mut i, z, -400.0);
+    assert_eq!(i.do_step(0.5, 0.5).unwrap(), Status::Ok);
+    {
+        let log = log.lock().unwrap();
+        let (status, message) = log.last().expect("the failure is logged");
+        assert_eq!(*status, Status::Ok);
+        assert!(
+            message.contains("on_failure = 3 (hold quietly)"),
+            "{message}"
+        );
+        assert!(message.contains("step from t = 0.5 s"), "{message}");
+    }
+    assert!(!i.terminated());
+    assert_eq!(i.phase(), Phase::StepComplete);
+    assert_eq!(i.last_successful_time(), 1.0);
+    assert_eq!(get(&mut i, t_fair), good);
+    assert!(!ok(&mut i, &table));
+    // The same failed inputs again, and a read that makes a new failed solve: Ok.
+    assert_eq!(i.do_step(1.0, 0.5).unwrap(), Status::Ok);
+    set(&mut i, z, -450.0);
+    let logged = log.lock().unwrap().len();
+    let mut out = [0.0];
+    assert_eq!(i.get_real(&[vr(t_fair)], &mut out).unwrap(), Status::Ok);
+    assert_eq!(out[0], good);
+    assert_eq!(
+        log.lock().unwrap().len(),
+        logged + 1,
+        "the read's failure is logged"
+    );
+    set(&mut i, z, 0.0);
+    assert_eq!(i.do_step(1.5, 0.5).unwrap(), Status::Ok);
+    assert!(ok(&mut i, &table));
+}
+
+/// A step must start where the last one ended, within a relative 1e-9: a backwards or a
+/// skipping communication point is an Error and changes nothing. After a restore the steps
+/// go on from the restored time.
+#[test]
+fn a_communication_point_off_the_last_step_is_an_error() {
+    let (mut i, table, _) = instance(&OC3_POSE);
+    initialize(&mut i);
+    let x = pose_index(&table, "platform.x");
+    assert_eq!(i.do_step(0.0, 0.1).unwrap(), Status::Ok);
+    let at_01 = i.snapshot().unwrap();
+    // 0.1 + 0.1 in floating point is 0.2 to within 1e-9.
+    assert_eq!(i.do_step(0.1, 0.1).unwrap(), Status::Ok);
+    assert_eq!(i.do_step(0.1 + 0.1, 0.1).unwrap(), Status::Ok);
+    for current in [0.1, 0.3 - 1e-6, 0.3 + 1e-6, 5.0] {
+        set(&mut i, x, 3.0);
+        let f = i.do_step(current, 0.1).unwrap_err();
+        assert_eq!(f.status, Status::Error, "{current}");
+        assert!(
+            f.message.contains("is not the end of the previous step"),
+            "{}",
+            f.message
+        );
+        assert_eq!(i.phase(), Phase::StepComplete);
+        assert!((i.last_successful_time() - 0.3).abs() < 1e-15);
+    }
+    assert_eq!(i.do_step(0.3 * (1.0 + 1e-12), 0.1).unwrap(), Status::Ok);
+    i.restore(&at_01).unwrap();
+    assert_eq!(i.last_successful_time(), 0.1);
+    assert_eq!(i.do_step(0.1, 0.1).unwrap(), Status::Ok);
 }
 
 /// solver.on_failure = 2 (hold): Warning (logged), the run goes on with the last good outputs
@@ -653,10 +761,19 @@ fn a_failed_pose_holds_the_last_good_solution() {
         (back - good).abs() <= 1e-9 * good,
         "back at the same pose: {back} vs {good}"
     );
-    // on_failure is tunable, and only 1 or 2.
+    // on_failure is tunable, and only 1, 2 or 3.
     set_integer(&mut i, &table, "solver.on_failure", 1);
     let k = vr(pose_index(&table, "solver.on_failure"));
-    assert!(i.set_integer(&[k], &[3]).is_err());
+    for bad in [0, 4] {
+        let f = i.set_integer(&[k], &[bad]).unwrap_err();
+        assert!(
+            f.message
+                .contains("must be 1 (stop), 2 (hold) or 3 (hold quietly)"),
+            "{}",
+            f.message
+        );
+    }
+    set_integer(&mut i, &table, "solver.on_failure", 3);
     assert!(
         i.set_real(&[k], &[1.0]).is_err(),
         "an Integer is not set with fmi2SetReal"
@@ -951,7 +1068,7 @@ fn several_bodies_step_as_msqs_solve() {
     // A state with the bodies moved restores bit for bit, also into another instance.
     let outputs = indices(&table, |v| v.is_continuous_output());
     let before = read(&mut i, &outputs);
-    let bytes = state::serialize(&i.snapshot());
+    let bytes = state::serialize(&i.snapshot().unwrap());
     let (mut other, _, _) = instance(&THREE_BODIES);
     other
         .restore(&state::deserialize(&bytes, other.guid().to_string().as_str()).unwrap())
@@ -961,22 +1078,26 @@ fn several_bodies_step_as_msqs_solve() {
     // Body east below the seabed: stop, the last good solution kept, solver.ok false.
     let t_fair = index("line[5].T_fair");
     let good = get(&mut i, t_fair);
+    let before = i.snapshot().unwrap();
     set(&mut i, index("platform.east.z"), -400.0);
     let f = i.do_step(1.0, 1.0).unwrap_err();
     assert_eq!(f.status, Status::Discard, "{}", f.message);
     assert!(i.terminated());
     assert_eq!(get(&mut i, t_fair), good);
     assert!(!ok(&mut i, &table));
-    let saved = state::serialize(&i.snapshot());
+    let saved = state::serialize(&i.snapshot().unwrap());
+    i.restore(&before).unwrap();
     set(&mut i, index("platform.east.z"), 0.5);
     assert_eq!(i.do_step(1.0, 1.0).unwrap(), Status::Ok);
     assert!(ok(&mut i, &table));
     let back = get(&mut i, t_fair);
     assert!((back - good).abs() <= 1e-9 * good, "{back} vs {good}");
     // The failed state restores as it was saved: its inputs unsolvable (a read says so once,
-    // with a Warning), the good outputs kept.
+    // with a Warning), the good outputs kept, and the step failed.
     i.restore(&state::deserialize(&saved, i.guid().to_string().as_str()).unwrap())
         .unwrap();
+    assert_eq!(i.phase(), Phase::StepFailed);
+    assert!(i.terminated());
     let mut out = [0.0];
     assert_eq!(
         i.get_real(&[vr(t_fair)], &mut out).unwrap(),

@@ -18,7 +18,8 @@
 //! central differences to 1e-5. A derivative whose re-solve fails (e.g. a depth that puts an
 //! anchor below the seabed: the derivative is one-sided there) is an error that says so.
 
-use super::instance::{euler_rate_axis, Failure, Instance, Need, Phase, Status};
+use super::model::{euler_rate_axis, Model, Need};
+use super::phase::{Failure, Phase, Status};
 use super::variables::{Binding, Causality, LineQuantity, VarType};
 use crate::catenary::LineProperties;
 use crate::stiffness::Rates;
@@ -39,26 +40,18 @@ struct Motion {
     q: Vec<[f64; 6]>,
 }
 
-impl Instance {
-    /// fmi2GetDirectionalDerivative (see the module docs).
-    pub fn directional_derivative(
+impl Model {
+    /// fmi2GetDirectionalDerivative in `phase` (see the module docs): initialization mode,
+    /// step complete or failed (at the current inputs), terminated (at the last solution).
+    pub(super) fn directional_derivative(
         &mut self,
         unknowns: &[u32],
         knowns: &[u32],
         dv_known: &[f64],
         dv_unknown: &mut [f64],
+        phase: Phase,
     ) -> Result<Status, Failure> {
         const F: &str = "fmi2GetDirectionalDerivative";
-        let allowed = [
-            Phase::InitializationMode,
-            Phase::StepComplete,
-            Phase::Terminated,
-        ];
-        if !allowed.contains(&self.phase) {
-            return Err(Failure::error(format!(
-                "{F} is not allowed before fmi2EnterInitializationMode"
-            )));
-        }
         for &vr in unknowns {
             let v = self.variable(F, vr)?;
             if !v.is_continuous_output() {
@@ -68,6 +61,54 @@ impl Instance {
                 )));
             }
         }
+        let (inputs, parameters) = self.knowns(knowns, dv_known, phase)?;
+        let status = if phase == Phase::Terminated {
+            Status::Ok
+        } else {
+            self.solve_for_read(F)?
+        };
+        if self.solution.is_none() {
+            return Err(Failure::error(format!("{F}: there is no solution yet")));
+        }
+        let unknowns: Vec<usize> = unknowns.iter().map(|&vr| vr as usize - 1).collect();
+        let is_stiffness =
+            |i: &usize| matches!(self.variables[*i].binding, Binding::Stiffness { .. });
+        let (stiffness, others): (Vec<usize>, Vec<usize>) =
+            unknowns.iter().partition(|i| is_stiffness(i));
+        let mut rates_out = vec![0.0; self.variables.len()];
+        if !inputs.is_empty() && !others.is_empty() {
+            self.analytic_rates(&inputs, &others, &mut rates_out)?;
+        }
+        if !parameters.is_empty() && !others.is_empty() {
+            let d = self.central_difference(F, &parameters, &others)?;
+            for (&u, x) in others.iter().zip(d) {
+                rates_out[u] += x;
+            }
+        }
+        let any_known = !(inputs.is_empty() && parameters.is_empty());
+        if !stiffness.is_empty() && any_known {
+            let all: Vec<(usize, f64)> = inputs.iter().chain(&parameters).copied().collect();
+            let d = self.central_difference(F, &all, &stiffness)?;
+            for (&u, x) in stiffness.iter().zip(d) {
+                rates_out[u] += x;
+            }
+        }
+        for (slot, &u) in dv_unknown.iter_mut().zip(&unknowns) {
+            *slot = rates_out[u];
+        }
+        Ok(status)
+    }
+
+    /// The knowns as (variable index, dv): the inputs, and the Real parameters (in
+    /// initialization mode only).
+    #[allow(clippy::type_complexity)]
+    fn knowns(
+        &self,
+        knowns: &[u32],
+        dv_known: &[f64],
+        phase: Phase,
+    ) -> Result<(Vec<(usize, f64)>, Vec<(usize, f64)>), Failure> {
+        const F: &str = "fmi2GetDirectionalDerivative";
         let mut inputs = Vec::new();
         let mut parameters = Vec::new();
         for (&vr, &dv) in knowns.iter().zip(dv_known) {
@@ -75,9 +116,7 @@ impl Instance {
             let index = vr as usize - 1;
             match (v.causality, v.kind) {
                 (Causality::Input, _) => inputs.push((index, dv)),
-                (Causality::Parameter, VarType::Real)
-                    if self.phase == Phase::InitializationMode =>
-                {
+                (Causality::Parameter, VarType::Real) if phase == Phase::InitializationMode => {
                     parameters.push((index, dv))
                 }
                 (Causality::Parameter, VarType::Real) => {
@@ -98,62 +137,39 @@ impl Instance {
         if dv_known.iter().any(|x| !x.is_finite()) {
             return Err(Failure::error(format!("{F}: dvKnown is not finite")));
         }
-        let status = if self.phase == Phase::Terminated {
-            Status::Ok
+        Ok((inputs, parameters))
+    }
+
+    /// Adds to `rates_out` the analytic derivatives of the non-stiffness unknowns `others`
+    /// along the input direction `inputs`, computing only what they need: the body loads the
+    /// coupled body stiffness, the vessel loads K_nodes, the rest how the solution moves along
+    /// this one direction.
+    fn analytic_rates(
+        &mut self,
+        inputs: &[(usize, f64)],
+        others: &[usize],
+        rates_out: &mut [f64],
+    ) -> Result<(), Failure> {
+        const F: &str = "fmi2GetDirectionalDerivative";
+        let wants = |f: fn(&Binding) -> bool| others.iter().any(|&u| f(&self.variables[u].binding));
+        let bodies = wants(|b| matches!(b, Binding::BodyLoad { .. }));
+        let nodes = wants(|b| matches!(b, Binding::VesselLoad { .. }));
+        let along = wants(|b| !matches!(b, Binding::BodyLoad { .. } | Binding::VesselLoad { .. }));
+        for (wanted, need) in [(bodies, Need::Bodies), (nodes, Need::Nodes)] {
+            if wanted {
+                self.linearize(F, need)?;
+            }
+        }
+        let motion = self.motion(inputs);
+        let rates = if along {
+            Some(self.rates_along(F, &motion)?)
         } else {
-            self.solve_for_read(F)?
+            None
         };
-        if self.solution.is_none() {
-            return Err(Failure::error(format!("{F}: there is no solution yet")));
+        for &u in others {
+            rates_out[u] += self.analytic_rate(u, &motion, rates.as_ref());
         }
-        let unknowns: Vec<usize> = unknowns.iter().map(|&vr| vr as usize - 1).collect();
-        let is_stiffness =
-            |i: &usize| matches!(self.variables[*i].binding, Binding::Stiffness { .. });
-        let (stiffness, others): (Vec<usize>, Vec<usize>) =
-            unknowns.iter().partition(|i| is_stiffness(i));
-        let mut rates_out = vec![0.0; self.variables.len()];
-        if !inputs.is_empty() && !others.is_empty() {
-            // Only what the unknowns need: the body loads the coupled body stiffness, the vessel
-            // loads K_nodes, the rest how the solution moves along this one direction.
-            let wants =
-                |f: fn(&Binding) -> bool| others.iter().any(|&u| f(&self.variables[u].binding));
-            let bodies = wants(|b| matches!(b, Binding::BodyLoad { .. }));
-            let nodes = wants(|b| matches!(b, Binding::VesselLoad { .. }));
-            let along =
-                wants(|b| !matches!(b, Binding::BodyLoad { .. } | Binding::VesselLoad { .. }));
-            for (wanted, need) in [(bodies, Need::Bodies), (nodes, Need::Nodes)] {
-                if wanted {
-                    self.linearize(F, need)?;
-                }
-            }
-            let motion = self.motion(&inputs);
-            let rates = if along {
-                Some(self.rates_along(F, &motion)?)
-            } else {
-                None
-            };
-            for &u in &others {
-                rates_out[u] += self.analytic_rate(u, &motion, rates.as_ref());
-            }
-        }
-        if !parameters.is_empty() && !others.is_empty() {
-            let d = self.central_difference(F, &parameters, &others)?;
-            for (&u, x) in others.iter().zip(d) {
-                rates_out[u] += x;
-            }
-        }
-        let any_known = !(inputs.is_empty() && parameters.is_empty());
-        if !stiffness.is_empty() && any_known {
-            let all: Vec<(usize, f64)> = inputs.iter().chain(&parameters).copied().collect();
-            let d = self.central_difference(F, &all, &stiffness)?;
-            for (&u, x) in stiffness.iter().zip(d) {
-                rates_out[u] += x;
-            }
-        }
-        for (slot, &u) in dv_unknown.iter_mut().zip(&unknowns) {
-            *slot = rates_out[u];
-        }
-        Ok(status)
+        Ok(())
     }
 
     /// The vessel motion of the input direction `inputs` (variable index, dv).
@@ -338,8 +354,8 @@ impl Instance {
             .collect())
     }
 
-    /// The unknowns re-solved with the knowns moved by h dv, on a scratch copy warm-started
-    /// from this instance's current state.
+    /// The unknowns re-solved with the knowns moved by h dv, on a copy of this model
+    /// warm-started from its current state, at tight tolerances, its caches and notes dropped.
     fn perturbed(
         &self,
         function: &str,
@@ -347,7 +363,11 @@ impl Instance {
         h: f64,
         unknowns: &[usize],
     ) -> Result<Vec<f64>, Failure> {
-        let mut scratch = self.scratch();
+        let mut scratch = self.clone();
+        scratch.set_tolerance(TIGHT_TOLERANCE);
+        scratch.linearization = None;
+        scratch.loads = None;
+        scratch.notes.clear();
         let mut parameters = false;
         for &(index, dv) in direction {
             scratch.values[index] += h * dv;
@@ -355,6 +375,7 @@ impl Instance {
         }
         scratch.solved = false;
         scratch.failed = None;
+        scratch.rebuild = false;
         if parameters {
             // A new system (as the instance itself makes after a parameter change): solved
             // from the deck's guesses; a warm state would carry the old anchor positions.
@@ -362,7 +383,7 @@ impl Instance {
         }
         let vrs: Vec<u32> = unknowns.iter().map(|&i| i as u32 + 1).collect();
         let mut out = vec![0.0; unknowns.len()];
-        let status = scratch.get_real(&vrs, &mut out)?;
+        let status = scratch.read_values("fmi2GetReal", VarType::Real, &vrs, &mut out, true)?;
         if status != Status::Ok || scratch.failed.is_some() {
             return Err(Failure::error(format!(
                 "{function}: the central difference's re-solve at h = {h:e} failed: {}",
@@ -370,35 +391,5 @@ impl Instance {
             )));
         }
         Ok(out)
-    }
-
-    /// A copy of this instance for internal re-solves: no logging, a tight outer tolerance.
-    fn scratch(&self) -> Instance {
-        let mut scratch = Instance {
-            name: self.name.clone(),
-            guid: self.guid.clone(),
-            index: self.index.clone(),
-            logger: Box::new(|_, _, _| {}),
-            logging_on: false,
-            phase: Phase::InitializationMode,
-            deck: self.deck.clone(),
-            options: self.options.clone(),
-            variables: self.variables.clone(),
-            values: self.values.clone(),
-            equilibrium: self.equilibrium.clone(),
-            predictor: self.predictor,
-            solution: self.solution.clone(),
-            solved: self.solved,
-            rebuild: false,
-            linearization: None,
-            loads: None,
-            solved_poses: self.solved_poses.clone(),
-            failed: None,
-            time: self.time,
-            terminated: false,
-            tolerance: None,
-        };
-        scratch.set_tolerance(TIGHT_TOLERANCE);
-        scratch
     }
 }

@@ -1,10 +1,12 @@
 //! The FMI 2.0 C entry points: the ONLY file with `unsafe` and `extern "C"`.
 //!
-//! Each fmi2* function converts its pointers, then calls one safe method of
-//! [`Instance`](super::instance::Instance) inside `catch_unwind` (no panic crosses the C
-//! boundary); [`status`] turns the outcome into an fmi2Status in one place and logs every
-//! failure through the master's logger, naming the function. Signatures are checked at compile
-//! time against fmi-sys's typedefs (the `const _: fmi2XxxTYPE = Some(fmi2Xxx)` lines).
+//! Each fmi2* function finds its instance ([`with_instance`]), converts its pointers
+//! ([`with_arrays`], [`with_out_arrays`]) and calls one safe method of
+//! [`Instance`](super::instance::Instance), or [`Instance::run`] with a closure: the phase table
+//! and the panic guard are there, in one place; [`with_instance`] catches what panics outside
+//! it (no panic crosses the C boundary); [`status`] turns the outcome into an fmi2Status in
+//! one place and logs every failure through the master's logger, naming the function.
+//! Signatures are checked at compile time against fmi-sys's typedefs ([`checked!`]).
 //!
 //! Every instance and every FMU state handed to the master is recorded in a registry of live
 //! pointers: a call with a freed or foreign fmi2Component (a double fmi2FreeInstance, a call
@@ -21,7 +23,7 @@ use std::sync::{LazyLock, RwLock};
 
 use fmi_sys::fmi2::*;
 
-use super::instance::{resource_directory, Failure, Instance, Snapshot, Status};
+use super::instance::{resource_directory, Call, Failure, Instance, Snapshot, Status};
 use super::state;
 
 /// The master's logger callback and its environment, callable from the safe side.
@@ -123,11 +125,12 @@ unsafe fn live_state<'a>(function: &str, p: fmi2FMUstate) -> Result<&'a mut Snap
     Ok(&mut *(p as *mut Snapshot))
 }
 
-/// Runs `body` on the instance behind `c`, catching panics: a panic is reported as fmi2Error
-/// with a message (a bug in msqs), never unwound into the master.
+/// Runs `body` on the instance behind `c` for fmi2 function `call`, catching panics: a panic
+/// that [`Instance::run`] did not catch already is reported as fmi2Error with a message (a bug
+/// in msqs) and puts the instance into the Error phase; it never unwinds into the master.
 unsafe fn with_instance(
     c: fmi2Component,
-    function: &str,
+    call: Call,
     body: impl FnOnce(&mut Instance) -> Result<Status, Failure>,
 ) -> fmi2Status {
     if c.is_null() || !is_live(&LIVE_INSTANCES, c) {
@@ -139,9 +142,13 @@ unsafe fn with_instance(
     match outcome {
         Ok(result) => status(instance, result),
         Err(_) => {
+            instance.fail();
             instance.log(
                 Status::Error,
-                &format!("{function}: internal error (a bug in msqs; please report it)"),
+                &format!(
+                    "{}: internal error (a bug in msqs; please report it)",
+                    call.name()
+                ),
             );
             fmi2Status_fmi2Error
         }
@@ -149,43 +156,76 @@ unsafe fn with_instance(
 }
 
 /// A slice from a C array, empty for n = 0 (the pointer may then be null).
-unsafe fn slice<'a, T>(p: *const T, n: usize) -> Result<&'a [T], Failure> {
+unsafe fn slice<'a, T>(call: Call, p: *const T, n: usize) -> Result<&'a [T], Failure> {
     if n == 0 {
         Ok(&[])
     } else if p.is_null() {
-        Err(Failure {
-            status: Status::Error,
-            message: "a null array pointer with a non-zero length".to_string(),
-        })
+        Err(failure(
+            call.name(),
+            "a null array pointer with a non-zero length",
+        ))
     } else {
         Ok(std::slice::from_raw_parts(p, n))
     }
 }
 
-unsafe fn slice_mut<'a, T>(p: *mut T, n: usize) -> Result<&'a mut [T], Failure> {
+unsafe fn slice_mut<'a, T>(call: Call, p: *mut T, n: usize) -> Result<&'a mut [T], Failure> {
     if n == 0 {
         Ok(&mut [])
     } else if p.is_null() {
-        Err(Failure {
-            status: Status::Error,
-            message: "a null array pointer with a non-zero length".to_string(),
-        })
+        Err(failure(
+            call.name(),
+            "a null array pointer with a non-zero length",
+        ))
     } else {
         Ok(std::slice::from_raw_parts_mut(p, n))
     }
+}
+
+/// An fmi2Set* call: `body` gets the value references and the values, `nvr` of each.
+unsafe fn with_arrays<T>(
+    c: fmi2Component,
+    call: Call,
+    (vr, nvr, value): (*const fmi2ValueReference, usize, *const T),
+    body: impl FnOnce(&mut Instance, &[u32], &[T]) -> Result<Status, Failure>,
+) -> fmi2Status {
+    with_instance(c, call, |i| {
+        body(i, slice(call, vr, nvr)?, slice(call, value, nvr)?)
+    })
+}
+
+/// An fmi2Get* call: `body` gets the value references and the `nvr` slots to fill.
+unsafe fn with_out_arrays<T>(
+    c: fmi2Component,
+    call: Call,
+    (vr, nvr, value): (*const fmi2ValueReference, usize, *mut T),
+    body: impl FnOnce(&mut Instance, &[u32], &mut [T]) -> Result<Status, Failure>,
+) -> fmi2Status {
+    with_instance(c, call, |i| {
+        body(i, slice(call, vr, nvr)?, slice_mut(call, value, nvr)?)
+    })
+}
+
+/// A call this FMU has nothing to do for: the phase table's check, then `body`.
+unsafe fn with_checked(
+    c: fmi2Component,
+    call: Call,
+    body: impl FnOnce(&mut Instance) -> Result<Status, Failure>,
+) -> fmi2Status {
+    with_instance(c, call, |i| i.run(call, body))
+}
+
+/// The signature of an exported function checked at compile time against fmi-sys's typedef.
+macro_rules! checked {
+    ($function:ident, $typedef:ident) => {
+        const _: $typedef = Some($function);
+    };
 }
 
 fn failure(function: &str, message: &str) -> Failure {
     Failure {
         status: Status::Error,
         message: format!("{function}: {message}"),
-    }
-}
-
-fn named(function: &'static str, f: Failure) -> Failure {
-    Failure {
-        message: format!("{function}: {}", f.message),
-        ..f
     }
 }
 
@@ -203,13 +243,13 @@ unsafe fn string<'a>(p: fmi2String) -> Option<&'a str> {
 pub unsafe extern "C" fn fmi2GetTypesPlatform() -> *const std::os::raw::c_char {
     fmi2TypesPlatform.as_ptr() as *const _
 }
-const _: fmi2GetTypesPlatformTYPE = Some(fmi2GetTypesPlatform);
+checked!(fmi2GetTypesPlatform, fmi2GetTypesPlatformTYPE);
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2GetVersion() -> *const std::os::raw::c_char {
     fmi2Version.as_ptr() as *const _
 }
-const _: fmi2GetVersionTYPE = Some(fmi2GetVersion);
+checked!(fmi2GetVersion, fmi2GetVersionTYPE);
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2SetDebugLogging(
@@ -218,11 +258,11 @@ pub unsafe extern "C" fn fmi2SetDebugLogging(
     _nCategories: usize,
     _categories: *const fmi2String,
 ) -> fmi2Status {
-    with_instance(c, "fmi2SetDebugLogging", |i| {
+    with_instance(c, Call::SetDebugLogging, |i| {
         i.set_debug_logging(loggingOn != 0)
     })
 }
-const _: fmi2SetDebugLoggingTYPE = Some(fmi2SetDebugLogging);
+checked!(fmi2SetDebugLogging, fmi2SetDebugLoggingTYPE);
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2Instantiate(
@@ -296,7 +336,7 @@ pub unsafe extern "C" fn fmi2Instantiate(
     });
     outcome.unwrap_or(ptr::null_mut())
 }
-const _: fmi2InstantiateTYPE = Some(fmi2Instantiate);
+checked!(fmi2Instantiate, fmi2InstantiateTYPE);
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2FreeInstance(c: fmi2Component) {
@@ -305,7 +345,7 @@ pub unsafe extern "C" fn fmi2FreeInstance(c: fmi2Component) {
         let _ = catch_unwind(|| drop(Box::from_raw(c as *mut Instance)));
     }
 }
-const _: fmi2FreeInstanceTYPE = Some(fmi2FreeInstance);
+checked!(fmi2FreeInstance, fmi2FreeInstanceTYPE);
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2SetupExperiment(
@@ -316,37 +356,37 @@ pub unsafe extern "C" fn fmi2SetupExperiment(
     _stopTimeDefined: fmi2Boolean,
     _stopTime: fmi2Real,
 ) -> fmi2Status {
-    with_instance(c, "fmi2SetupExperiment", |i| i.setup_experiment(startTime))
+    with_instance(c, Call::SetupExperiment, |i| i.setup_experiment(startTime))
 }
-const _: fmi2SetupExperimentTYPE = Some(fmi2SetupExperiment);
+checked!(fmi2SetupExperiment, fmi2SetupExperimentTYPE);
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2EnterInitializationMode(c: fmi2Component) -> fmi2Status {
-    with_instance(c, "fmi2EnterInitializationMode", |i| {
+    with_instance(c, Call::EnterInitializationMode, |i| {
         i.enter_initialization_mode()
     })
 }
-const _: fmi2EnterInitializationModeTYPE = Some(fmi2EnterInitializationMode);
+checked!(fmi2EnterInitializationMode, fmi2EnterInitializationModeTYPE);
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2ExitInitializationMode(c: fmi2Component) -> fmi2Status {
-    with_instance(c, "fmi2ExitInitializationMode", |i| {
+    with_instance(c, Call::ExitInitializationMode, |i| {
         i.exit_initialization_mode()
     })
 }
-const _: fmi2ExitInitializationModeTYPE = Some(fmi2ExitInitializationMode);
+checked!(fmi2ExitInitializationMode, fmi2ExitInitializationModeTYPE);
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2Terminate(c: fmi2Component) -> fmi2Status {
-    with_instance(c, "fmi2Terminate", |i| i.terminate())
+    with_instance(c, Call::Terminate, |i| i.terminate())
 }
-const _: fmi2TerminateTYPE = Some(fmi2Terminate);
+checked!(fmi2Terminate, fmi2TerminateTYPE);
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2Reset(c: fmi2Component) -> fmi2Status {
-    with_instance(c, "fmi2Reset", |i| i.reset())
+    with_instance(c, Call::Reset, |i| i.reset())
 }
-const _: fmi2ResetTYPE = Some(fmi2Reset);
+checked!(fmi2Reset, fmi2ResetTYPE);
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2GetReal(
@@ -355,13 +395,11 @@ pub unsafe extern "C" fn fmi2GetReal(
     nvr: usize,
     value: *mut fmi2Real,
 ) -> fmi2Status {
-    with_instance(c, "fmi2GetReal", |i| {
-        let vrs = slice(vr, nvr).map_err(|f| named("fmi2GetReal", f))?;
-        let out = slice_mut(value, nvr).map_err(|f| named("fmi2GetReal", f))?;
+    with_out_arrays(c, Call::GetReal, (vr, nvr, value), |i, vrs, out| {
         i.get_real(vrs, out)
     })
 }
-const _: fmi2GetRealTYPE = Some(fmi2GetReal);
+checked!(fmi2GetReal, fmi2GetRealTYPE);
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2SetReal(
@@ -370,13 +408,11 @@ pub unsafe extern "C" fn fmi2SetReal(
     nvr: usize,
     value: *const fmi2Real,
 ) -> fmi2Status {
-    with_instance(c, "fmi2SetReal", |i| {
-        let vrs = slice(vr, nvr).map_err(|f| named("fmi2SetReal", f))?;
-        let values = slice(value, nvr).map_err(|f| named("fmi2SetReal", f))?;
+    with_arrays(c, Call::SetReal, (vr, nvr, value), |i, vrs, values| {
         i.set_real(vrs, values)
     })
 }
-const _: fmi2SetRealTYPE = Some(fmi2SetReal);
+checked!(fmi2SetReal, fmi2SetRealTYPE);
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2GetInteger(
@@ -385,14 +421,11 @@ pub unsafe extern "C" fn fmi2GetInteger(
     nvr: usize,
     value: *mut fmi2Integer,
 ) -> fmi2Status {
-    const F: &str = "fmi2GetInteger";
-    with_instance(c, F, |i| {
-        let vrs = slice(vr, nvr).map_err(|f| named(F, f))?;
-        let out = slice_mut(value, nvr).map_err(|f| named(F, f))?;
+    with_out_arrays(c, Call::GetInteger, (vr, nvr, value), |i, vrs, out| {
         i.get_integer(vrs, out)
     })
 }
-const _: fmi2GetIntegerTYPE = Some(fmi2GetInteger);
+checked!(fmi2GetInteger, fmi2GetIntegerTYPE);
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2GetBoolean(
@@ -401,11 +434,8 @@ pub unsafe extern "C" fn fmi2GetBoolean(
     nvr: usize,
     value: *mut fmi2Boolean,
 ) -> fmi2Status {
-    const F: &str = "fmi2GetBoolean";
-    with_instance(c, F, |i| {
-        let vrs = slice(vr, nvr).map_err(|f| named(F, f))?;
-        let out = slice_mut(value, nvr).map_err(|f| named(F, f))?;
-        let mut values = vec![false; nvr];
+    with_out_arrays(c, Call::GetBoolean, (vr, nvr, value), |i, vrs, out| {
+        let mut values = vec![false; vrs.len()];
         let status = i.get_boolean(vrs, &mut values)?;
         for (slot, v) in out.iter_mut().zip(values) {
             *slot = v as fmi2Boolean; // fmi2True = 1, fmi2False = 0
@@ -413,14 +443,14 @@ pub unsafe extern "C" fn fmi2GetBoolean(
         Ok(status)
     })
 }
-const _: fmi2GetBooleanTYPE = Some(fmi2GetBoolean);
+checked!(fmi2GetBoolean, fmi2GetBooleanTYPE);
 
 /// This FMU has no String variables: any value reference is wrong.
-fn no_variables(function: &str, n: usize) -> Result<Status, Failure> {
+fn no_variables(call: Call, n: usize) -> Result<Status, Failure> {
     if n == 0 {
         Ok(Status::Ok)
     } else {
-        Err(failure(function, "this FMU has no String variables"))
+        Err(failure(call.name(), "this FMU has no String variables"))
     }
 }
 
@@ -431,9 +461,9 @@ pub unsafe extern "C" fn fmi2GetString(
     nvr: usize,
     _value: *mut fmi2String,
 ) -> fmi2Status {
-    with_instance(c, "fmi2GetString", |_| no_variables("fmi2GetString", nvr))
+    with_checked(c, Call::GetString, |_| no_variables(Call::GetString, nvr))
 }
-const _: fmi2GetStringTYPE = Some(fmi2GetString);
+checked!(fmi2GetString, fmi2GetStringTYPE);
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2SetInteger(
@@ -442,14 +472,11 @@ pub unsafe extern "C" fn fmi2SetInteger(
     nvr: usize,
     value: *const fmi2Integer,
 ) -> fmi2Status {
-    const F: &str = "fmi2SetInteger";
-    with_instance(c, F, |i| {
-        let vrs = slice(vr, nvr).map_err(|f| named(F, f))?;
-        let values = slice(value, nvr).map_err(|f| named(F, f))?;
+    with_arrays(c, Call::SetInteger, (vr, nvr, value), |i, vrs, values| {
         i.set_integer(vrs, values)
     })
 }
-const _: fmi2SetIntegerTYPE = Some(fmi2SetInteger);
+checked!(fmi2SetInteger, fmi2SetIntegerTYPE);
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2SetBoolean(
@@ -458,15 +485,12 @@ pub unsafe extern "C" fn fmi2SetBoolean(
     nvr: usize,
     value: *const fmi2Boolean,
 ) -> fmi2Status {
-    const F: &str = "fmi2SetBoolean";
-    with_instance(c, F, |i| {
-        let vrs = slice(vr, nvr).map_err(|f| named(F, f))?;
-        let values = slice(value, nvr).map_err(|f| named(F, f))?;
+    with_arrays(c, Call::SetBoolean, (vr, nvr, value), |i, vrs, values| {
         let values: Vec<bool> = values.iter().map(|&v| v != 0).collect();
         i.set_boolean(vrs, &values)
     })
 }
-const _: fmi2SetBooleanTYPE = Some(fmi2SetBoolean);
+checked!(fmi2SetBoolean, fmi2SetBooleanTYPE);
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2SetString(
@@ -475,9 +499,9 @@ pub unsafe extern "C" fn fmi2SetString(
     nvr: usize,
     _value: *const fmi2String,
 ) -> fmi2Status {
-    with_instance(c, "fmi2SetString", |_| no_variables("fmi2SetString", nvr))
+    with_checked(c, Call::SetString, |_| no_variables(Call::SetString, nvr))
 }
-const _: fmi2SetStringTYPE = Some(fmi2SetString);
+checked!(fmi2SetString, fmi2SetStringTYPE);
 
 // ---- FMU states ------------------------------------------------------------------------------
 
@@ -486,43 +510,43 @@ pub unsafe extern "C" fn fmi2GetFMUstate(
     c: fmi2Component,
     FMUstate: *mut fmi2FMUstate,
 ) -> fmi2Status {
-    const F: &str = "fmi2GetFMUstate";
+    const F: Call = Call::GetFMUstate;
     with_instance(c, F, |i| {
         if FMUstate.is_null() {
-            return Err(failure(F, "FMUstate is null"));
+            return Err(failure(F.name(), "FMUstate is null"));
         }
-        let snapshot = i.snapshot();
+        let snapshot = i.snapshot()?;
         if (*FMUstate).is_null() {
             *FMUstate = new_state(snapshot);
         } else {
             // Overwrite the state the master passed back in.
-            *live_state(F, *FMUstate)? = snapshot;
+            *live_state(F.name(), *FMUstate)? = snapshot;
         }
         Ok(Status::Ok)
     })
 }
-const _: fmi2GetFMUstateTYPE = Some(fmi2GetFMUstate);
+checked!(fmi2GetFMUstate, fmi2GetFMUstateTYPE);
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2SetFMUstate(c: fmi2Component, FMUstate: fmi2FMUstate) -> fmi2Status {
-    const F: &str = "fmi2SetFMUstate";
-    with_instance(c, F, |i| i.restore(live_state(F, FMUstate)?))
+    const F: Call = Call::SetFMUstate;
+    with_instance(c, F, |i| i.restore(live_state(F.name(), FMUstate)?))
 }
-const _: fmi2SetFMUstateTYPE = Some(fmi2SetFMUstate);
+checked!(fmi2SetFMUstate, fmi2SetFMUstateTYPE);
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2FreeFMUstate(
     c: fmi2Component,
     FMUstate: *mut fmi2FMUstate,
 ) -> fmi2Status {
-    const F: &str = "fmi2FreeFMUstate";
-    with_instance(c, F, |_| {
+    const F: Call = Call::FreeFMUstate;
+    with_checked(c, F, |_| {
         if FMUstate.is_null() || (*FMUstate).is_null() {
             return Ok(Status::Ok); // nothing to free
         }
         if !unregister(&LIVE_STATES, *FMUstate) {
             return Err(failure(
-                F,
+                F.name(),
                 "FMUstate is not a live state of this FMU (freed already?): nothing was freed",
             ));
         }
@@ -531,7 +555,7 @@ pub unsafe extern "C" fn fmi2FreeFMUstate(
         Ok(Status::Ok)
     })
 }
-const _: fmi2FreeFMUstateTYPE = Some(fmi2FreeFMUstate);
+checked!(fmi2FreeFMUstate, fmi2FreeFMUstateTYPE);
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2SerializedFMUstateSize(
@@ -539,16 +563,16 @@ pub unsafe extern "C" fn fmi2SerializedFMUstateSize(
     FMUstate: fmi2FMUstate,
     size: *mut usize,
 ) -> fmi2Status {
-    const F: &str = "fmi2SerializedFMUstateSize";
-    with_instance(c, F, |_| {
+    const F: Call = Call::SerializedFMUstateSize;
+    with_checked(c, F, |_| {
         if size.is_null() {
-            return Err(failure(F, "size is null"));
+            return Err(failure(F.name(), "size is null"));
         }
-        *size = state::serialize(live_state(F, FMUstate)?).len();
+        *size = state::serialize(live_state(F.name(), FMUstate)?).len();
         Ok(Status::Ok)
     })
 }
-const _: fmi2SerializedFMUstateSizeTYPE = Some(fmi2SerializedFMUstateSize);
+checked!(fmi2SerializedFMUstateSize, fmi2SerializedFMUstateSizeTYPE);
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2SerializeFMUstate(
@@ -557,24 +581,24 @@ pub unsafe extern "C" fn fmi2SerializeFMUstate(
     serializedState: *mut fmi2Byte,
     size: usize,
 ) -> fmi2Status {
-    const F: &str = "fmi2SerializeFMUstate";
-    with_instance(c, F, |_| {
-        let bytes = state::serialize(live_state(F, FMUstate)?);
+    const F: Call = Call::SerializeFMUstate;
+    with_checked(c, F, |_| {
+        let bytes = state::serialize(live_state(F.name(), FMUstate)?);
         if size < bytes.len() {
             return Err(failure(
-                F,
+                F.name(),
                 &format!(
                     "the buffer holds {size} bytes, the state needs {}",
                     bytes.len()
                 ),
             ));
         }
-        let out = slice_mut(serializedState as *mut u8, bytes.len()).map_err(|f| named(F, f))?;
+        let out = slice_mut(F, serializedState as *mut u8, bytes.len())?;
         out.copy_from_slice(&bytes);
         Ok(Status::Ok)
     })
 }
-const _: fmi2SerializeFMUstateTYPE = Some(fmi2SerializeFMUstate);
+checked!(fmi2SerializeFMUstate, fmi2SerializeFMUstateTYPE);
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
@@ -583,29 +607,29 @@ pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
     size: usize,
     FMUstate: *mut fmi2FMUstate,
 ) -> fmi2Status {
-    const F: &str = "fmi2DeSerializeFMUstate";
-    with_instance(c, F, |i| {
+    const F: Call = Call::DeSerializeFMUstate;
+    with_checked(c, F, |i| {
         if FMUstate.is_null() {
-            return Err(failure(F, "FMUstate is null"));
+            return Err(failure(F.name(), "FMUstate is null"));
         }
-        let bytes = slice(serializedState as *const u8, size).map_err(|f| named(F, f))?;
+        let bytes = slice(F, serializedState as *const u8, size)?;
         let snapshot = state::deserialize(bytes, i.guid())
-            .map_err(|e| failure(F, &format!("the state was refused: {e}")))?;
+            .map_err(|e| failure(F.name(), &format!("the state was refused: {e}")))?;
         if !i.fits(&snapshot) {
             return Err(failure(
-                F,
+                F.name(),
                 "the state was refused: its arrays do not fit this FMU",
             ));
         }
         if (*FMUstate).is_null() {
             *FMUstate = new_state(snapshot);
         } else {
-            *live_state(F, *FMUstate)? = snapshot;
+            *live_state(F.name(), *FMUstate)? = snapshot;
         }
         Ok(Status::Ok)
     })
 }
-const _: fmi2DeSerializeFMUstateTYPE = Some(fmi2DeSerializeFMUstate);
+checked!(fmi2DeSerializeFMUstate, fmi2DeSerializeFMUstateTYPE);
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2GetDirectionalDerivative(
@@ -617,18 +641,31 @@ pub unsafe extern "C" fn fmi2GetDirectionalDerivative(
     dvKnown: *const fmi2Real,
     dvUnknown: *mut fmi2Real,
 ) -> fmi2Status {
-    const F: &str = "fmi2GetDirectionalDerivative";
+    const F: Call = Call::GetDirectionalDerivative;
     with_instance(c, F, |i| {
-        let unknowns = slice(vUnknown_ref, nUnknown).map_err(|f| named(F, f))?;
-        let knowns = slice(vKnown_ref, nKnown).map_err(|f| named(F, f))?;
-        let dv_known = slice(dvKnown, nKnown).map_err(|f| named(F, f))?;
-        let dv_unknown = slice_mut(dvUnknown, nUnknown).map_err(|f| named(F, f))?;
+        let unknowns = slice(F, vUnknown_ref, nUnknown)?;
+        let knowns = slice(F, vKnown_ref, nKnown)?;
+        let dv_known = slice(F, dvKnown, nKnown)?;
+        let dv_unknown = slice_mut(F, dvUnknown, nUnknown)?;
         i.directional_derivative(unknowns, knowns, dv_known, dv_unknown)
     })
 }
-const _: fmi2GetDirectionalDerivativeTYPE = Some(fmi2GetDirectionalDerivative);
+checked!(
+    fmi2GetDirectionalDerivative,
+    fmi2GetDirectionalDerivativeTYPE
+);
 
 // ---- Co-simulation ---------------------------------------------------------------------------
+
+/// fmi2SetRealInputDerivatives and fmi2GetRealOutputDerivatives: nothing to do for no
+/// variables, refused for any (`what` says why).
+fn no_derivatives(call: Call, nvr: usize, what: &str) -> Result<Status, Failure> {
+    if nvr == 0 {
+        Ok(Status::Ok)
+    } else {
+        Err(failure(call.name(), what))
+    }
+}
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2SetRealInputDerivatives(
@@ -638,19 +675,16 @@ pub unsafe extern "C" fn fmi2SetRealInputDerivatives(
     _order: *const fmi2Integer,
     _value: *const fmi2Real,
 ) -> fmi2Status {
-    const F: &str = "fmi2SetRealInputDerivatives";
-    with_instance(c, F, |_| {
-        if nvr == 0 {
-            Ok(Status::Ok)
-        } else {
-            Err(failure(
-                F,
-                "input derivatives are not supported (canInterpolateInputs = false)",
-            ))
-        }
+    const F: Call = Call::SetRealInputDerivatives;
+    with_checked(c, F, |_| {
+        no_derivatives(
+            F,
+            nvr,
+            "input derivatives are not supported (canInterpolateInputs = false)",
+        )
     })
 }
-const _: fmi2SetRealInputDerivativesTYPE = Some(fmi2SetRealInputDerivatives);
+checked!(fmi2SetRealInputDerivatives, fmi2SetRealInputDerivativesTYPE);
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2GetRealOutputDerivatives(
@@ -660,19 +694,19 @@ pub unsafe extern "C" fn fmi2GetRealOutputDerivatives(
     _order: *const fmi2Integer,
     _value: *mut fmi2Real,
 ) -> fmi2Status {
-    const F: &str = "fmi2GetRealOutputDerivatives";
-    with_instance(c, F, |_| {
-        if nvr == 0 {
-            Ok(Status::Ok)
-        } else {
-            Err(failure(
-                F,
-                "output derivatives are not provided (maxOutputDerivativeOrder = 0)",
-            ))
-        }
+    const F: Call = Call::GetRealOutputDerivatives;
+    with_checked(c, F, |_| {
+        no_derivatives(
+            F,
+            nvr,
+            "output derivatives are not provided (maxOutputDerivativeOrder = 0)",
+        )
     })
 }
-const _: fmi2GetRealOutputDerivativesTYPE = Some(fmi2GetRealOutputDerivatives);
+checked!(
+    fmi2GetRealOutputDerivatives,
+    fmi2GetRealOutputDerivativesTYPE
+);
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2DoStep(
@@ -681,28 +715,24 @@ pub unsafe extern "C" fn fmi2DoStep(
     communicationStepSize: fmi2Real,
     _noSetFMUStatePriorToCurrentPoint: fmi2Boolean,
 ) -> fmi2Status {
-    with_instance(c, "fmi2DoStep", |i| {
+    with_instance(c, Call::DoStep, |i| {
         i.do_step(currentCommunicationPoint, communicationStepSize)
     })
 }
-const _: fmi2DoStepTYPE = Some(fmi2DoStep);
+checked!(fmi2DoStep, fmi2DoStepTYPE);
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2CancelStep(c: fmi2Component) -> fmi2Status {
-    with_instance(c, "fmi2CancelStep", |_| {
-        Err(failure(
-            "fmi2CancelStep",
-            "steps are not asynchronous here: nothing to cancel",
-        ))
-    })
+    // The phase table allows it nowhere: steps are never asynchronous here.
+    with_checked(c, Call::CancelStep, |_| Ok(Status::Ok))
 }
-const _: fmi2CancelStepTYPE = Some(fmi2CancelStep);
+checked!(fmi2CancelStep, fmi2CancelStepTYPE);
 
 /// A status kind this FMU does not provide: fmi2Discard (FMI 2.0 section 4.2.3).
-fn unavailable(function: &str, what: &str) -> Result<Status, Failure> {
+fn unavailable(call: Call, what: &str) -> Result<Status, Failure> {
     Err(Failure {
         status: Status::Discard,
-        message: format!("{function}: {what} is not available"),
+        message: format!("{}: {what} is not available", call.name()),
     })
 }
 
@@ -712,12 +742,12 @@ pub unsafe extern "C" fn fmi2GetStatus(
     _s: fmi2StatusKind,
     _value: *mut fmi2Status,
 ) -> fmi2Status {
-    const F: &str = "fmi2GetStatus";
-    with_instance(c, F, |_| {
+    const F: Call = Call::GetStatus;
+    with_checked(c, F, |_| {
         unavailable(F, "no status (steps never return fmi2Pending)")
     })
 }
-const _: fmi2GetStatusTYPE = Some(fmi2GetStatus);
+checked!(fmi2GetStatus, fmi2GetStatusTYPE);
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2GetRealStatus(
@@ -725,19 +755,19 @@ pub unsafe extern "C" fn fmi2GetRealStatus(
     s: fmi2StatusKind,
     value: *mut fmi2Real,
 ) -> fmi2Status {
-    const F: &str = "fmi2GetRealStatus";
-    with_instance(c, F, |i| {
+    const F: Call = Call::GetRealStatus;
+    with_checked(c, F, |i| {
         if s != fmi2StatusKind_fmi2LastSuccessfulTime {
             return unavailable(F, "only fmi2LastSuccessfulTime; this status kind");
         }
         if value.is_null() {
-            return Err(failure(F, "value is null"));
+            return Err(failure(F.name(), "value is null"));
         }
         *value = i.last_successful_time();
         Ok(Status::Ok)
     })
 }
-const _: fmi2GetRealStatusTYPE = Some(fmi2GetRealStatus);
+checked!(fmi2GetRealStatus, fmi2GetRealStatusTYPE);
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2GetIntegerStatus(
@@ -745,10 +775,10 @@ pub unsafe extern "C" fn fmi2GetIntegerStatus(
     _s: fmi2StatusKind,
     _value: *mut fmi2Integer,
 ) -> fmi2Status {
-    const F: &str = "fmi2GetIntegerStatus";
-    with_instance(c, F, |_| unavailable(F, "no integer status"))
+    const F: Call = Call::GetIntegerStatus;
+    with_checked(c, F, |_| unavailable(F, "no integer status"))
 }
-const _: fmi2GetIntegerStatusTYPE = Some(fmi2GetIntegerStatus);
+checked!(fmi2GetIntegerStatus, fmi2GetIntegerStatusTYPE);
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2GetBooleanStatus(
@@ -756,20 +786,20 @@ pub unsafe extern "C" fn fmi2GetBooleanStatus(
     s: fmi2StatusKind,
     value: *mut fmi2Boolean,
 ) -> fmi2Status {
-    const F: &str = "fmi2GetBooleanStatus";
-    with_instance(c, F, |i| {
+    const F: Call = Call::GetBooleanStatus;
+    with_checked(c, F, |i| {
         if s != fmi2StatusKind_fmi2Terminated {
             return unavailable(F, "only fmi2Terminated; this status kind");
         }
         if value.is_null() {
-            return Err(failure(F, "value is null"));
+            return Err(failure(F.name(), "value is null"));
         }
         // True after a step that failed with solver.on_failure = 1 (stop).
         *value = i.terminated() as fmi2Boolean;
         Ok(Status::Ok)
     })
 }
-const _: fmi2GetBooleanStatusTYPE = Some(fmi2GetBooleanStatus);
+checked!(fmi2GetBooleanStatus, fmi2GetBooleanStatusTYPE);
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2GetStringStatus(
@@ -777,9 +807,9 @@ pub unsafe extern "C" fn fmi2GetStringStatus(
     _s: fmi2StatusKind,
     _value: *mut fmi2String,
 ) -> fmi2Status {
-    const F: &str = "fmi2GetStringStatus";
-    with_instance(c, F, |_| {
+    const F: Call = Call::GetStringStatus;
+    with_checked(c, F, |_| {
         unavailable(F, "no string status (steps never pend)")
     })
 }
-const _: fmi2GetStringStatusTYPE = Some(fmi2GetStringStatus);
+checked!(fmi2GetStringStatus, fmi2GetStringStatusTYPE);

@@ -1,227 +1,58 @@
-//! One FMU instance, in safe Rust: the state machine, the values of the variables, and the
-//! solves behind them. `export.rs` turns C calls into calls of these methods; nothing here
-//! knows about pointers.
+//! The FMI shell of one FMU instance, in safe Rust: its name, GUID, logger and phase around
+//! the [`Model`] (values, system, solution, caches). `export.rs` turns C calls into calls of
+//! these methods; nothing here knows about pointers.
 //!
-//! Behaviour: outputs always reflect the latest inputs (direct feedthrough: reading an output
-//! after fmi2SetReal re-solves if needed); nothing is recomputed that is not needed (no re-solve
-//! when inputs did not change; the stiffness only when a `K` output or a directional derivative
-//! is read). A pose that cannot be solved keeps the last good solution (the next step starts
-//! from it) and sets `solver.ok` false; fmi2DoStep then returns fmi2Discard and sets
-//! fmi2Terminated (`solver.on_failure` = 1, stop) or fmi2Warning (2, hold), and reading the
-//! outputs stays fmi2OK (fmi2Warning when the read itself made the failed solve), so no master
-//! loses its results or retries for ever. Bad arguments and calls in the wrong state are
-//! fmi2Error, logged, and change nothing: the instance stays in its state and keeps working.
-#![allow(non_snake_case)]
+//! Every call goes through [`Instance::run`]: the phase table (`phase.rs`) says whether the
+//! call is allowed now (else fmi2Error, logged by `export.rs`, and nothing changes); the call
+//! runs with panics caught (a panic is fmi2Error and puts the instance into the Error phase);
+//! what the model noted goes to the master's logger; and the worst status of the call decides
+//! the next phase (`Call::next`). A pose that cannot be solved keeps the last good solution
+//! and sets `solver.ok` false; with `solver.on_failure` = 1 (stop) fmi2DoStep is then
+//! fmi2Discard and the instance is in StepFailed (fmi2Terminated true, fmi2DoStep refused
+//! until fmi2SetFMUstate or fmi2Reset); with 2 (hold) fmi2Warning and 3 (hold quietly) fmi2OK,
+//! and the run goes on. Bad arguments are fmi2Error, logged, and change nothing.
 
+use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::{Path, PathBuf};
 
-use super::variables::{
-    self, Binding, BuildOptions, Causality, InputMode, LineQuantity, OnFailure, VarType, Variable,
-};
-use crate::body::{body_loads, place_bodies, CoupledStiffness};
+pub use super::model::{build_system, Snapshot};
+use super::model::{Model, Note};
+use super::phase::Outcome;
+pub use super::phase::{Call, Failure, Phase, Status};
+use super::variables::{self, BuildOptions, OnFailure, VarType};
 use crate::deck::{self, Deck};
-use crate::equilibrium::{Equilibrium, Solution, WarmState};
-use crate::model::{EnvironmentSettings, System};
-use crate::stiffness::NodeStiffness;
-use crate::vessel::Pose;
-
-/// Where the instance is in the FMI 2.0 co-simulation state machine.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Phase {
-    Instantiated,
-    InitializationMode,
-    /// Initialized: stepping (also after a discarded step, which kept the last good state).
-    StepComplete,
-    Terminated,
-}
-
-impl Phase {
-    fn name(self) -> &'static str {
-        match self {
-            Phase::Instantiated => "instantiated",
-            Phase::InitializationMode => "initialization mode",
-            Phase::StepComplete => "step complete",
-            Phase::Terminated => "terminated",
-        }
-    }
-
-    fn code(self) -> u8 {
-        self as u8
-    }
-
-    fn from_code(code: u8) -> Option<Phase> {
-        [
-            Phase::Instantiated,
-            Phase::InitializationMode,
-            Phase::StepComplete,
-            Phase::Terminated,
-        ]
-        .get(code as usize)
-        .copied()
-    }
-}
-
-/// The status of a call, before it becomes an fmi2Status (in `export.rs`, one place).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
-pub enum Status {
-    Ok,
-    Warning,
-    Discard,
-    Error,
-}
-
-/// A call that did not succeed: fmi2Discard or fmi2Error, and why.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Failure {
-    pub status: Status,
-    pub message: String,
-}
-
-impl Failure {
-    /// The failure with the name of the function it happened in before its message.
-    pub(super) fn named(self, function: &str) -> Failure {
-        Failure {
-            message: format!("{function}: {}", self.message),
-            ..self
-        }
-    }
-
-    pub(super) fn error(message: impl Into<String>) -> Failure {
-        Failure {
-            status: Status::Error,
-            message: message.into(),
-        }
-    }
-}
 
 /// The master's logger: (status, category, message).
 pub type Logger = Box<dyn FnMut(Status, &str, &str) + Send>;
 
-/// The line forces at each node and each body's 6-DOF load.
-pub(super) type Loads = (Vec<[f64; 3]>, Vec<[f64; 6]>);
-
-/// The linearisation at the current solution, computed on demand, each part when first needed.
-#[derive(Default)]
-pub(super) struct Linearization {
-    /// K_nodes (and, if asked for, the node and length rates).
-    pub(super) nodes: Option<NodeStiffness>,
-    /// The coupled body stiffness (pose inputs only): its non-zero 6x6 blocks.
-    pub(super) body: Option<CoupledStiffness>,
+/// What a call hands back, and the status that decides the next phase.
+pub trait Reported {
+    fn status(&self) -> Status;
 }
 
-/// What of the linearisation a read needs.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub(super) enum Need {
-    /// K_nodes.
-    Nodes,
-    /// The coupled body stiffness.
-    Bodies,
+impl Reported for Status {
+    fn status(&self) -> Status {
+        *self
+    }
 }
 
-/// A saved FMU state (fmi2GetFMUstate): everything that determines what happens next.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Snapshot {
-    /// The GUID of the FMU that saved it (a state restores only into the same FMU).
-    pub guid: String,
-    pub phase: Phase,
-    pub time: f64,
-    /// Value of every parameter and input, by value reference - 1 (outputs: unused).
-    pub values: Vec<f64>,
-    pub warm: WarmState,
-    pub solution: Option<Solution>,
-    /// The solution reflects the current values.
-    pub solved: bool,
-    /// Each body's reference point (at zero pose) and pose the solution was solved at.
-    pub solved_poses: Vec<([f64; 3], Pose)>,
-}
-
-/// Where the inputs sit among the variables (fixed by the variable table).
-#[derive(Clone)]
-pub(super) struct InputIndex {
-    /// The Vessel nodes, in deck order.
-    pub(super) vessel_nodes: Vec<usize>,
-    /// Per Vessel node, the variable indices of its x, y, z inputs (nodes mode).
-    node_inputs: Vec<[usize; 3]>,
-    /// Per body, the variable indices of its pose inputs x, y, z, roll, pitch, yaw (pose mode).
-    pose: Vec<[Option<usize>; 6]>,
-    /// Per body, the variable indices of its reference point parameters (pose mode).
-    reference: Vec<[Option<usize>; 3]>,
-    /// Per node, the body it belongs to (Vessel nodes).
-    pub(super) owner: Vec<Option<usize>>,
-}
-
-impl InputIndex {
-    fn new(system: &System, variables: &[Variable]) -> InputIndex {
-        let vessel_nodes = system.vessel_nodes();
-        let mut node_inputs = vec![[0; 3]; vessel_nodes.len()];
-        let n_bodies = system.bodies.len();
-        let mut pose = vec![[None; 6]; n_bodies];
-        let mut reference = vec![[None; 3]; n_bodies];
-        let mut owner = vec![None; system.nodes.len()];
-        for (b, body) in system.bodies.iter().enumerate() {
-            for &k in &body.nodes {
-                owner[k] = Some(b);
-            }
-        }
-        for (i, v) in variables.iter().enumerate() {
-            match v.binding {
-                Binding::VesselPosition { node, axis } => {
-                    if let Some(k) = vessel_nodes.iter().position(|&n| n == node) {
-                        node_inputs[k][axis] = i;
-                    }
-                }
-                Binding::Pose { dof } => pose[dof / 6][dof % 6] = Some(i),
-                Binding::Reference { axis } => reference[axis / 3][axis % 3] = Some(i),
-                _ => {}
-            }
-        }
-        InputIndex {
-            vessel_nodes,
-            node_inputs,
-            pose,
-            reference,
-            owner,
-        }
+impl Reported for Snapshot {
+    fn status(&self) -> Status {
+        Status::Ok
     }
 }
 
 pub struct Instance {
-    pub(super) name: String,
+    name: String,
     /// The FMU's GUID (checked at fmi2Instantiate; saved states carry it).
-    pub(super) guid: String,
-    pub(super) index: InputIndex,
-    pub(super) logger: Logger,
-    pub(super) logging_on: bool,
-    pub(super) phase: Phase,
-    pub(super) deck: Deck,
-    pub(super) options: BuildOptions,
-    pub(super) variables: Vec<Variable>,
-    pub(super) values: Vec<f64>,
-    pub(super) equilibrium: Equilibrium,
-    /// Whether warm solves use the first-order predictor (see [`Instance::set_predictor`]).
-    pub(super) predictor: bool,
-    /// The last good solution.
-    pub(super) solution: Option<Solution>,
-    /// `solution` reflects the current inputs and parameters.
-    pub(super) solved: bool,
-    /// Parameters changed: the system must be rebuilt before the next solve.
-    pub(super) rebuild: bool,
-    pub(super) linearization: Option<Linearization>,
-    /// Line forces at each node and each body's load of the current solution, computed at
-    /// the first read after each solve.
-    pub(super) loads: Option<Loads>,
-    /// Each body's reference point and pose at which `solution` was solved: moments, the body
-    /// stiffness and directional derivatives belong to them, not to inputs that could not be
-    /// solved.
-    pub(super) solved_poses: Vec<([f64; 3], Pose)>,
-    /// The current inputs were tried and could not be solved (cleared when an input changes).
-    pub(super) failed: Option<String>,
-    pub(super) time: f64,
-    /// A step failed with `solver.on_failure` = stop: fmi2Terminated is true, and
-    /// fmi2LastSuccessfulTime is the start of that step (cleared by a solved step).
-    pub(super) terminated: bool,
-    /// Outer tolerance override for internal re-solves (central differences).
-    pub(super) tolerance: Option<f64>,
+    guid: String,
+    logger: Logger,
+    logging_on: bool,
+    phase: Phase,
+    /// The start of the step that failed in stop mode [s]: fmi2Terminated is true, and
+    /// fmi2DoStep is refused naming it (cleared by fmi2SetFMUstate and fmi2Reset).
+    failed_step: Option<f64>,
+    pub(super) model: Model,
 }
 
 /// fmuResourceLocation (a `file:` URI; fmpy sends `file:///.../resources`, other masters add a
@@ -280,16 +111,6 @@ pub fn load_resources(directory: &Path) -> Result<(String, Deck, BuildOptions), 
     Ok((text, parsed.deck, options))
 }
 
-/// The system of a deck with explicit environment values.
-pub fn build_system(deck: &Deck, options: &BuildOptions) -> Result<System, String> {
-    let env = EnvironmentSettings {
-        depth: options.depth,
-        rho: options.rho,
-        g: options.g,
-    };
-    System::from_deck(deck, &env, &mut Vec::new()).map_err(|e| e.to_string())
-}
-
 impl Instance {
     /// fmi2Instantiate for co-simulation: reads the resources, rebuilds the variable table and
     /// checks that its GUID is the one the master read from modelDescription.xml.
@@ -310,55 +131,82 @@ impl Instance {
                  {expected} (the FMU's files do not belong together)"
             ));
         }
-        let values = variables.iter().map(|v| v.start.unwrap_or(0.0)).collect();
-        let solved_poses = zero_poses(&system);
         Ok(Instance {
-            index: InputIndex::new(&system, &variables),
             name: name.to_string(),
             guid: guid.to_string(),
             logger,
             logging_on,
             phase: Phase::Instantiated,
-            deck,
-            options,
-            variables,
-            values,
-            equilibrium: Equilibrium::new(system),
-            predictor: true,
-            solution: None,
-            solved: false,
-            rebuild: false,
-            linearization: None,
-            loads: None,
-            solved_poses,
-            failed: None,
-            time: 0.0,
-            terminated: false,
-            tolerance: None,
+            failed_step: None,
+            model: Model::new(deck, options, system, variables),
         })
+    }
+
+    /// Runs `body` as fmi2 function `call`: refused (fmi2Error, nothing changed) if the phase
+    /// table does not allow it now; panics caught (fmi2Error, and the instance is in the Error
+    /// phase); the model's notes logged; the phase moved on by the outcome.
+    pub(super) fn run<R: Reported>(
+        &mut self,
+        call: Call,
+        body: impl FnOnce(&mut Instance) -> Result<R, Failure>,
+    ) -> Result<R, Failure> {
+        if !call.allowed_in(self.phase) {
+            return Err(self.refusal(call));
+        }
+        let result = catch_unwind(AssertUnwindSafe(|| body(&mut *self)));
+        for note in std::mem::take(&mut self.model.notes) {
+            self.log_note(note);
+        }
+        match result {
+            Ok(result) => {
+                let status = result.as_ref().map_or_else(|f| f.status, R::status);
+                self.phase = call.next(self.phase, Outcome::Returned(status));
+                result
+            }
+            Err(_) => {
+                self.phase = call.next(self.phase, Outcome::Panicked);
+                Err(Failure::error(format!(
+                    "{}: internal error (a bug in msqs; please report it); the instance is in \
+                     the error state: fmi2SetFMUstate, fmi2Reset or fmi2FreeInstance",
+                    call.name()
+                )))
+            }
+        }
+    }
+
+    /// Why `call` is refused in the current phase.
+    fn refusal(&self, call: Call) -> Failure {
+        let mut message = format!(
+            "{} is not allowed in the {} state",
+            call.name(),
+            self.phase.name()
+        );
+        if let (Phase::StepFailed, Some(t)) = (self.phase, self.failed_step) {
+            message.push_str(&format!(
+                ": the step from t = {t} s failed (solver.on_failure = 1, stop); restore a state \
+                 with fmi2SetFMUstate or call fmi2Reset"
+            ));
+        }
+        Failure::error(message)
+    }
+
+    /// Puts the instance into the Error phase (a panic caught outside [`Instance::run`]).
+    pub(super) fn fail(&mut self) {
+        self.phase = Phase::Error;
     }
 
     /// Switches the first-order predictor of the warm re-solves (on by default). Not an FMI
     /// variable: `msqs bench` turns it off to measure what it saves.
     #[doc(hidden)]
     pub fn set_predictor(&mut self, on: bool) {
-        self.predictor = on;
-        self.equilibrium.set_predictor(on);
+        self.model.set_predictor(on);
     }
 
     /// Sets the outer and element solver tolerances (default: the deck's and 1e-9). Not an
     /// FMI variable: tests set it to difference the FMU's outputs to more digits.
     #[doc(hidden)]
     pub fn set_tolerance(&mut self, tolerance: f64) {
-        self.tolerance = Some(tolerance);
-        let mut settings = self.equilibrium.system().settings;
-        settings.tolerance = tolerance;
-        self.equilibrium.set_solver_settings(settings);
-        self.equilibrium
-            .set_element_options(crate::element::ElementOptions {
-                tolerance,
-                ..Default::default()
-            });
+        self.model.set_tolerance(tolerance);
     }
 
     /// The instance name given at fmi2Instantiate.
@@ -375,410 +223,109 @@ impl Instance {
             Status::Discard => "logStatusDiscard",
             Status::Error => "logStatusError",
         };
-        if status != Status::Ok || self.logging_on {
-            (self.logger)(status, category, message);
+        self.log_note(Note {
+            status,
+            category,
+            message: message.to_string(),
+        });
+    }
+
+    /// Logs a note of the model: always, unless it is plain information (`logInfo`) and debug
+    /// logging is off. A warning of hold-quietly mode has status fmi2OK and is logged.
+    fn log_note(&mut self, note: Note) {
+        if note.status != Status::Ok || note.category != "logInfo" || self.logging_on {
+            (self.logger)(note.status, note.category, &note.message);
         }
     }
 
     pub fn set_debug_logging(&mut self, on: bool) -> Result<Status, Failure> {
-        self.logging_on = on;
-        Ok(Status::Ok)
-    }
-
-    fn require(&self, function: &str, allowed: &[Phase]) -> Result<(), Failure> {
-        if allowed.contains(&self.phase) {
-            Ok(())
-        } else {
-            Err(Failure::error(format!(
-                "{function} is not allowed in the {} state",
-                self.phase.name()
-            )))
-        }
+        self.run(Call::SetDebugLogging, |i| {
+            i.logging_on = on;
+            Ok(Status::Ok)
+        })
     }
 
     pub fn setup_experiment(&mut self, start_time: f64) -> Result<Status, Failure> {
-        self.require("fmi2SetupExperiment", &[Phase::Instantiated])?;
-        if !start_time.is_finite() {
-            return Err(Failure::error(format!(
-                "fmi2SetupExperiment: startTime {start_time} is not finite"
-            )));
-        }
-        self.time = start_time;
-        Ok(Status::Ok)
+        self.run(Call::SetupExperiment, |i| {
+            if !start_time.is_finite() {
+                return Err(Failure::error(format!(
+                    "fmi2SetupExperiment: startTime {start_time} is not finite"
+                )));
+            }
+            i.model.time = start_time;
+            Ok(Status::Ok)
+        })
     }
 
     pub fn enter_initialization_mode(&mut self) -> Result<Status, Failure> {
-        self.require("fmi2EnterInitializationMode", &[Phase::Instantiated])?;
-        self.phase = Phase::InitializationMode;
-        Ok(Status::Ok)
+        self.run(Call::EnterInitializationMode, |_| Ok(Status::Ok))
     }
 
     /// Leaves initialization with a solved system: a deck that cannot be solved at the start
     /// values is an error here.
     pub fn exit_initialization_mode(&mut self) -> Result<Status, Failure> {
-        self.require("fmi2ExitInitializationMode", &[Phase::InitializationMode])?;
-        match self.ensure_solved("fmi2ExitInitializationMode") {
-            Ok(_) => {}
-            Err(f) => {
-                return Err(Failure::error(f.message));
-            }
-        }
-        self.phase = Phase::StepComplete;
-        Ok(Status::Ok)
+        self.run(Call::ExitInitializationMode, |i| {
+            i.model
+                .ensure_solved("fmi2ExitInitializationMode")
+                .map_err(|f| Failure::error(f.message))
+        })
     }
 
     pub fn terminate(&mut self) -> Result<Status, Failure> {
-        self.require("fmi2Terminate", &[Phase::StepComplete])?;
-        self.phase = Phase::Terminated;
-        Ok(Status::Ok)
+        self.run(Call::Terminate, |_| Ok(Status::Ok))
     }
 
     /// fmi2Reset: back to the start values, as after fmi2Instantiate.
     pub fn reset(&mut self) -> Result<Status, Failure> {
-        let system = build_system(&self.deck, &self.options).map_err(Failure::error)?;
-        self.values = self
-            .variables
-            .iter()
-            .map(|v| v.start.unwrap_or(0.0))
-            .collect();
-        self.solved_poses = zero_poses(&system);
-        self.equilibrium = Equilibrium::new(system);
-        self.equilibrium.set_predictor(self.predictor);
-        if let Some(tolerance) = self.tolerance {
-            self.set_tolerance(tolerance);
-        }
-        self.solution = None;
-        self.solved = false;
-        self.rebuild = false;
-        self.linearization = None;
-        self.loads = None;
-        self.failed = None;
-        self.time = 0.0;
-        self.terminated = false;
-        self.phase = Phase::Instantiated;
-        Ok(Status::Ok)
-    }
-
-    pub(super) fn variable(&self, function: &str, vr: u32) -> Result<&Variable, Failure> {
-        vr.checked_sub(1)
-            .and_then(|i| self.variables.get(i as usize))
-            .ok_or_else(|| {
-                Failure::error(format!(
-                    "{function}: value reference {vr} is not a variable of this FMU (1..={})",
-                    self.variables.len()
-                ))
-            })
+        self.run(Call::Reset, |i| {
+            i.failed_step = None;
+            i.model.reset()
+        })
     }
 
     /// fmi2SetReal: all values are checked (finite, settable now) before any is applied.
     pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Result<Status, Failure> {
-        self.set_values("fmi2SetReal", VarType::Real, vrs, values)
+        self.set_values(Call::SetReal, VarType::Real, vrs, values)
     }
 
     /// fmi2SetInteger (`solver.on_failure`).
     pub fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> Result<Status, Failure> {
         let values: Vec<f64> = values.iter().map(|&v| v as f64).collect();
-        self.set_values("fmi2SetInteger", VarType::Integer, vrs, &values)
+        self.set_values(Call::SetInteger, VarType::Integer, vrs, &values)
     }
 
     /// fmi2SetBoolean: this FMU has no Boolean parameter or input.
     pub fn set_boolean(&mut self, vrs: &[u32], values: &[bool]) -> Result<Status, Failure> {
         let values: Vec<f64> = values.iter().map(|&v| v as u8 as f64).collect();
-        self.set_values("fmi2SetBoolean", VarType::Boolean, vrs, &values)
+        self.set_values(Call::SetBoolean, VarType::Boolean, vrs, &values)
     }
 
     fn set_values(
         &mut self,
-        function: &str,
+        call: Call,
         kind: VarType,
         vrs: &[u32],
         values: &[f64],
     ) -> Result<Status, Failure> {
-        let F = function;
-        self.require(
-            F,
-            &[
-                Phase::Instantiated,
-                Phase::InitializationMode,
-                Phase::StepComplete,
-            ],
-        )?;
-        for (&vr, &value) in vrs.iter().zip(values) {
-            let v = self.variable_of(F, vr, kind)?;
-            let tunable = v.binding == Binding::OnFailure;
-            match v.causality {
-                Causality::Output => {
-                    return Err(Failure::error(format!(
-                        "{F}: {} is an output and cannot be set",
-                        v.name
-                    )))
-                }
-                Causality::Parameter if self.phase == Phase::StepComplete && !tunable => {
-                    return Err(Failure::error(format!(
-                        "{F}: {} is a fixed parameter; it can be set only before \
-                         fmi2ExitInitializationMode",
-                        v.name
-                    )))
-                }
-                _ => {}
-            }
-            if !value.is_finite() {
-                return Err(Failure::error(format!(
-                    "{F}: {} = {value} is not finite; the value was refused and nothing changed",
-                    v.name
-                )));
-            }
-            if let Err(message) = check_parameter(v, value) {
-                return Err(Failure::error(format!("{F}: {message}")));
-            }
-        }
-        for (&vr, &value) in vrs.iter().zip(values) {
-            let index = vr as usize - 1;
-            if self.values[index] != value {
-                self.values[index] = value;
-                if self.variables[index].binding == Binding::OnFailure {
-                    continue; // changes what a failed step returns, not the solution
-                }
-                self.solved = false;
-                self.failed = None;
-                if self.variables[index].causality == Causality::Parameter {
-                    self.rebuild = true;
-                }
-            }
-        }
-        Ok(Status::Ok)
-    }
-
-    /// The variable with value reference `vr`, which must be of type `kind`.
-    fn variable_of(&self, function: &str, vr: u32, kind: VarType) -> Result<&Variable, Failure> {
-        let v = self.variable(function, vr)?;
-        if v.kind != kind {
-            return Err(Failure::error(format!(
-                "{function}: value reference {vr} is {} ({:?}), not a {kind:?} variable",
-                v.name, v.kind
-            )));
-        }
-        Ok(v)
-    }
-
-    /// What a failed pose does (`solver.on_failure`).
-    pub fn on_failure(&self) -> OnFailure {
-        self.values
-            .iter()
-            .zip(&self.variables)
-            .find(|(_, v)| v.binding == Binding::OnFailure)
-            .and_then(|(&x, _)| OnFailure::from_code(x))
-            .unwrap_or(OnFailure::Stop)
-    }
-
-    /// The system with the current parameter values.
-    pub(super) fn rebuild_system(&mut self) -> Result<(), Failure> {
-        let mut options = self.options.clone();
-        let mut lengths = Vec::new();
-        let mut references = Vec::new();
-        for (v, &value) in self.variables.iter().zip(&self.values) {
-            match v.binding {
-                Binding::Depth => options.depth = Some(value),
-                Binding::Rho => options.rho = Some(value),
-                Binding::Gravity => options.g = Some(value),
-                Binding::Length { element } => lengths.push((element, value)),
-                Binding::Reference { axis } => references.push((axis, value)),
-                _ => {}
-            }
-        }
-        let mut system = build_system(&self.deck, &options)
-            .map_err(|e| Failure::error(format!("the parameters give no valid system: {e}")))?;
-        for (element, L) in lengths {
-            system.elements[element].properties.L = L;
-        }
-        // The bodies' reference points: where place_bodies turns them and their moments are.
-        for (axis, value) in references {
-            system.bodies[axis / 3].reference[axis % 3] = value;
-        }
-        self.equilibrium = Equilibrium::new(system);
-        self.equilibrium.set_predictor(self.predictor);
-        if let Some(tolerance) = self.tolerance {
-            self.set_tolerance(tolerance);
-        }
-        self.rebuild = false;
-        Ok(())
-    }
-
-    /// Places the Vessel nodes where the inputs put them: each one at its input (nodes mode),
-    /// or each body's nodes by its pose about its reference point (pose mode, place_bodies;
-    /// `poses` from [`Instance::poses`]).
-    fn place_vessels(&mut self, function: &str, poses: &[([f64; 3], Pose)]) -> Result<(), Failure> {
-        let located =
-            |e: crate::equilibrium::SolveError| Failure::error(format!("{function}: {e}"));
-        match self.options.input_mode {
-            InputMode::Nodes => {
-                let index = &self.index;
-                let positions: Vec<(usize, [f64; 3])> = index
-                    .vessel_nodes
-                    .iter()
-                    .zip(&index.node_inputs)
-                    .map(|(&v, inputs)| (v, inputs.map(|i| self.values[i])))
-                    .collect();
-                for (node, p) in positions {
-                    self.equilibrium.set_position(node, p).map_err(located)?;
-                }
-            }
-            InputMode::Pose => {
-                let poses: Vec<Pose> = poses.iter().map(|&(_, p)| p).collect();
-                place_bodies(&mut self.equilibrium, &poses).map_err(located)?;
-            }
-        }
-        Ok(())
-    }
-
-    /// Each body's reference point (at zero pose, from its parameters) and pose (its inputs);
-    /// in nodes mode the deck's reference points and zero poses.
-    fn poses(&self) -> Vec<([f64; 3], Pose)> {
-        let value = |i: Option<usize>| i.map_or(0.0, |i| self.values[i]);
-        let system = self.equilibrium.system();
-        system
-            .bodies
-            .iter()
-            .enumerate()
-            .map(|(b, body)| {
-                let (Some(pose), Some(reference)) =
-                    (self.index.pose.get(b), self.index.reference.get(b))
-                else {
-                    return (body.reference, Pose::default());
-                };
-                let reference =
-                    [0, 1, 2].map(|a| reference[a].map_or(body.reference[a], |i| self.values[i]));
-                (
-                    reference,
-                    Pose {
-                        translation: [pose[0], pose[1], pose[2]].map(value),
-                        rotation: [pose[3], pose[4], pose[5]].map(value),
-                    },
-                )
-            })
-            .collect()
-    }
-
-    /// Each body's reference point at its solved pose (its moments are about it).
-    pub(super) fn references_now(&self) -> Vec<[f64; 3]> {
-        self.solved_poses
-            .iter()
-            .map(|(reference, pose)| [0, 1, 2].map(|i| reference[i] + pose.translation[i]))
-            .collect()
-    }
-
-    /// Solves for the current inputs unless the last solution already reflects them. On
-    /// failure the last good solution stays and the result is Discard (Error if there is none).
-    fn ensure_solved(&mut self, function: &str) -> Result<Status, Failure> {
-        if self.solved {
-            return Ok(Status::Ok);
-        }
-        if let Some(reason) = &self.failed {
-            // Already tried at these inputs: say so again, without solving again.
-            return Err(Failure {
-                status: Status::Discard,
-                message: format!(
-                    "{function}: the outputs are the last good solution's; the current inputs \
-                     could not be solved ({reason})"
-                ),
-            });
-        }
-        if self.rebuild {
-            self.rebuild_system().map_err(|f| f.named(function))?;
-        }
-        let poses = self.poses();
-        self.place_vessels(function, &poses)?;
-        match self.equilibrium.solve() {
-            Ok(s) => {
-                self.solution = Some(s);
-                self.solved = true;
-                self.linearization = None;
-                self.loads = None;
-                self.solved_poses = poses;
-                Ok(Status::Ok)
-            }
-            Err(e) => {
-                if let Some(good) = &self.solution {
-                    self.failed = Some(e.to_string());
-                    // Put the vessel back where the kept solution has it, so the equilibrium
-                    // (its warm start, the stiffness) is that solution's.
-                    for node in self.equilibrium.system().vessel_nodes() {
-                        let p = good.positions[node];
-                        self.equilibrium
-                            .set_position(node, p)
-                            .map_err(|e| Failure::error(format!("{function}: {e}")))?;
-                    }
-                }
-                let kept = if self.solution.is_some() {
-                    "; the last good solution is kept"
-                } else {
-                    ""
-                };
-                Err(Failure {
-                    status: if self.solution.is_some() {
-                        Status::Discard
-                    } else {
-                        Status::Error
-                    },
-                    message: format!("{function}: the mooring could not be solved: {e}{kept}"),
-                })
-            }
-        }
-    }
-
-    /// The part `need` of the linearisation at the last good solution, unless already there.
-    pub(super) fn linearize(&mut self, function: &str, need: Need) -> Result<(), Failure> {
-        let l = self
-            .linearization
-            .get_or_insert_with(Linearization::default);
-        let missing = match need {
-            Need::Nodes => l.nodes.is_none(),
-            Need::Bodies => l.body.is_none(),
-        };
-        if !missing {
-            return Ok(());
-        }
-        let solution = self
-            .solution
-            .as_ref()
-            .ok_or_else(|| Failure::error(format!("{function}: there is no solution yet")))?;
-        let stiffness = |e: crate::equilibrium::SolveError| {
-            Failure::error(format!("{function}: stiffness: {e}"))
-        };
-        match need {
-            Need::Nodes => {
-                let nodes = self
-                    .equilibrium
-                    .vessel_stiffness(solution)
-                    .map_err(stiffness)?;
-                self.linearization
-                    .get_or_insert_with(Default::default)
-                    .nodes = Some(nodes);
-            }
-            Need::Bodies => {
-                let references = self.references_now();
-                let body = self
-                    .equilibrium
-                    .coupled_stiffness(solution, &references)
-                    .map_err(stiffness)?;
-                self.linearization.get_or_insert_with(Default::default).body = Some(body);
-            }
-        }
-        Ok(())
+        self.run(call, |i| {
+            let phase = i.phase;
+            i.model.set_values(call.name(), kind, vrs, values, phase)
+        })
     }
 
     /// fmi2GetReal. Parameters and inputs read back their values; outputs come from a solve
     /// at the current inputs (made now if needed). If the current inputs cannot be solved, the
     /// outputs are the last good solution's with `solver.ok` false: fmi2Warning (logged) when
-    /// this read made the failed solve, fmi2OK when the failure was already reported.
+    /// this read made the failed solve (fmi2OK in hold-quietly mode), fmi2OK when the failure
+    /// was already reported.
     pub fn get_real(&mut self, vrs: &[u32], out: &mut [f64]) -> Result<Status, Failure> {
-        self.read_values("fmi2GetReal", VarType::Real, vrs, out)
+        self.read_values(Call::GetReal, VarType::Real, vrs, out)
     }
 
     /// fmi2GetInteger (`solver.on_failure`, `solver.iterations`).
     pub fn get_integer(&mut self, vrs: &[u32], out: &mut [i32]) -> Result<Status, Failure> {
         let mut values = vec![0.0; vrs.len()];
-        let status = self.read_values("fmi2GetInteger", VarType::Integer, vrs, &mut values)?;
+        let status = self.read_values(Call::GetInteger, VarType::Integer, vrs, &mut values)?;
         for (slot, v) in out.iter_mut().zip(values) {
             *slot = v.clamp(i32::MIN as f64, i32::MAX as f64) as i32;
         }
@@ -788,252 +335,95 @@ impl Instance {
     /// fmi2GetBoolean (`solver.ok`).
     pub fn get_boolean(&mut self, vrs: &[u32], out: &mut [bool]) -> Result<Status, Failure> {
         let mut values = vec![0.0; vrs.len()];
-        let status = self.read_values("fmi2GetBoolean", VarType::Boolean, vrs, &mut values)?;
+        let status = self.read_values(Call::GetBoolean, VarType::Boolean, vrs, &mut values)?;
         for (slot, v) in out.iter_mut().zip(values) {
             *slot = v != 0.0;
         }
         Ok(status)
     }
 
+    /// Reads values; after fmi2Terminate without solving again.
     fn read_values(
         &mut self,
-        function: &str,
+        call: Call,
         kind: VarType,
         vrs: &[u32],
         out: &mut [f64],
     ) -> Result<Status, Failure> {
-        let F = function;
-        self.require(
-            F,
-            &[
-                Phase::InitializationMode,
-                Phase::StepComplete,
-                Phase::Terminated,
-            ],
-        )?;
-        let mut needs_solution = false;
-        let mut needs_stiffness = false;
-        for &vr in vrs {
-            let v = self.variable_of(F, vr, kind)?;
-            if v.causality == Causality::Output {
-                needs_solution = true;
-                needs_stiffness |= matches!(v.binding, Binding::Stiffness { .. });
-            }
-        }
-        let mut status = Status::Ok;
-        if needs_solution && self.phase != Phase::Terminated {
-            status = self.solve_for_read(F)?;
-        }
-        if needs_solution && self.solution.is_none() {
-            return Err(Failure::error(format!("{F}: there is no solution yet")));
-        }
-        if needs_stiffness {
-            let need = match self.options.input_mode {
-                InputMode::Nodes => Need::Nodes,
-                InputMode::Pose => Need::Bodies,
-            };
-            self.linearize(F, need)?;
-        }
-        let needs_loads = vrs.iter().any(|&vr| {
-            matches!(
-                self.variables[vr as usize - 1].binding,
-                Binding::VesselLoad { .. } | Binding::BodyLoad { .. }
-            )
-        });
-        if needs_loads && self.loads.is_none() {
-            let s = self.solution.as_ref().expect("checked above");
-            let system = self.equilibrium.system();
-            let forces = s.line_forces(system);
-            let bodies = if self.options.input_mode == InputMode::Pose {
-                body_loads(s, system, &self.references_now())
-            } else {
-                Vec::new()
-            };
-            self.loads = Some((forces, bodies));
-        }
-        for (&vr, slot) in vrs.iter().zip(out.iter_mut()) {
-            *slot = self.value(vr as usize - 1);
-        }
-        Ok(status)
+        self.run(call, |i| {
+            let solve = i.phase != Phase::Terminated;
+            i.model.read_values(call.name(), kind, vrs, out, solve)
+        })
     }
 
-    /// Solves at the current inputs for a read (fmi2Get*, directional derivatives): Ok, or
-    /// Warning (logged) if this solve failed and the last good solution stands in; Ok again
-    /// on later reads of the same failed inputs (`solver.ok` says it); Error if there is no
-    /// good solution at all.
-    pub(super) fn solve_for_read(&mut self, function: &str) -> Result<Status, Failure> {
-        let reported = self.failed.is_some();
-        match self.ensure_solved(function) {
-            Ok(status) => Ok(status),
-            Err(f) if f.status == Status::Error => Err(f),
-            Err(_) if reported => Ok(Status::Ok),
-            Err(f) => {
-                let message = format!("{}; solver.ok is false", f.message);
-                self.log(Status::Warning, &message);
-                Ok(Status::Warning)
-            }
-        }
+    /// What a failed pose does (`solver.on_failure`).
+    pub fn on_failure(&self) -> OnFailure {
+        self.model.on_failure()
     }
 
-    /// The value of variable `index` (0-based) from the values and the last solution.
-    fn value(&self, index: usize) -> f64 {
-        let v = &self.variables[index];
-        if v.causality != Causality::Output {
-            return self.values[index];
-        }
-        let s = self.solution.as_ref().expect("checked by get_real");
-        match v.binding {
-            Binding::VesselLoad { node, axis } => {
-                self.loads.as_ref().expect("computed by get_real").0[node][axis]
-            }
-            Binding::Line { element, quantity } => {
-                let x = &s.elements[element].solution;
-                match quantity {
-                    LineQuantity::FairleadTension => x.fairlead_tension(),
-                    LineQuantity::AnchorTension => x.anchor_tension(),
-                    LineQuantity::H => x.H,
-                    LineQuantity::V => x.V,
-                    LineQuantity::LayLength => x.LB,
-                }
-            }
-            Binding::NodePosition { node, axis } => s.positions[node][axis],
-            Binding::SolvedLength { element } => s.elements[element].L,
-            Binding::Stiffness { row, col } => {
-                let l = self.linearization.as_ref().expect("checked by get_real");
-                match (&l.body, &l.nodes) {
-                    (Some(body), _) if self.options.input_mode == InputMode::Pose => {
-                        body.entry(row, col)
-                    }
-                    (_, Some(nodes)) => nodes.matrix[row][col],
-                    _ => unreachable!("linearized by get_real"),
-                }
-            }
-            Binding::BodyLoad { dof } => {
-                self.loads.as_ref().expect("computed by get_real").1[dof / 6][dof % 6]
-            }
-            Binding::Iterations => s.iterations as f64,
-            Binding::Residual => s.residual,
-            Binding::Ok => (self.solved && self.failed.is_none()) as u8 as f64,
-            _ => self.values[index],
-        }
-    }
-
-    /// fmi2DoStep: the quasi-static mooring has no state of its own in time; each step solves
-    /// at the current inputs (warm-started), unless they did not change. A pose that cannot be
-    /// solved: with `solver.on_failure` = stop, fmi2Discard with fmi2Terminated set and the
-    /// last successful time at the start of this step; with hold, fmi2Warning and the step
-    /// completes. Either way the outputs hold the last good solution and `solver.ok` is false.
+    /// fmi2DoStep (see [`Model::do_step`]): fmi2Discard in stop mode leaves the instance in
+    /// StepFailed.
     pub fn do_step(&mut self, current: f64, step: f64) -> Result<Status, Failure> {
-        const F: &str = "fmi2DoStep";
-        self.require(F, &[Phase::StepComplete])?;
-        if !(current.is_finite() && step.is_finite() && step >= 0.0) {
-            return Err(Failure::error(format!(
-                "{F}: currentCommunicationPoint {current} and communicationStepSize {step} \
-                 must be finite, the step >= 0"
-            )));
-        }
-        match self.ensure_solved(F) {
-            Ok(status) => {
-                self.terminated = false;
-                self.time = current + step;
-                Ok(status)
+        self.run(Call::DoStep, |i| {
+            let outcome = i.model.do_step(current, step);
+            if matches!(&outcome, Err(f) if f.status == Status::Discard) {
+                i.failed_step = Some(current);
             }
-            Err(f) if f.status == Status::Error => Err(f),
-            Err(f) => match self.on_failure() {
-                OnFailure::Stop => {
-                    self.terminated = true;
-                    self.time = current;
-                    Err(Failure {
-                        status: Status::Discard,
-                        message: format!(
-                            "{} (step from t = {current} s); solver.on_failure = 1 (stop): \
-                             fmi2Terminated is set, the last successful time is {current} s",
-                            f.message
-                        ),
-                    })
-                }
-                OnFailure::Hold => {
-                    self.terminated = false;
-                    self.time = current + step;
-                    self.log(
-                        Status::Warning,
-                        &format!(
-                            "{} (step from t = {current} s); solver.on_failure = 2 (hold): the \
-                             outputs hold the last good solution, solver.ok is false",
-                            f.message
-                        ),
-                    );
-                    Ok(Status::Warning)
-                }
-            },
-        }
+            outcome
+        })
     }
 
-    /// fmi2GetBooleanStatus(fmi2Terminated): whether a step failed with on_failure = stop.
+    /// fmi2GetBooleanStatus(fmi2Terminated): whether a step failed with on_failure = stop
+    /// (and no state was restored since).
     pub fn terminated(&self) -> bool {
-        self.terminated
+        self.failed_step.is_some()
     }
 
-    /// fmi2GetRealStatus(fmi2LastSuccessfulTime) [s].
+    /// fmi2GetRealStatus(fmi2LastSuccessfulTime) [s]: the end of the last step, or the start
+    /// of the step that failed.
     pub fn last_successful_time(&self) -> f64 {
-        self.time
+        self.model.time
     }
 
     /// fmi2GetFMUstate.
-    pub fn snapshot(&self) -> Snapshot {
-        Snapshot {
-            guid: self.guid.clone(),
-            phase: self.phase,
-            time: self.time,
-            values: self.values.clone(),
-            warm: self.equilibrium.warm_state(),
-            solution: self.solution.clone(),
-            solved: self.solved,
-            solved_poses: self.solved_poses.clone(),
-        }
+    pub fn snapshot(&mut self) -> Result<Snapshot, Failure> {
+        self.run(Call::GetFMUstate, |i| {
+            Ok(i.model.snapshot(&i.guid, i.phase))
+        })
     }
 
     /// fmi2SetFMUstate: everything as it was, including the state-machine phase (masters may
-    /// restore into a fresh instance).
+    /// restore into a fresh instance). From the Error phase the system is rebuilt anew.
     pub fn restore(&mut self, snapshot: &Snapshot) -> Result<Status, Failure> {
-        if snapshot.guid != self.guid {
-            return Err(Failure::error(format!(
-                "fmi2SetFMUstate: the state belongs to another FMU (saved by GUID {}, this FMU \
-                 is {})",
-                snapshot.guid, self.guid
-            )));
-        }
-        if !self.fits(snapshot) {
-            return Err(Failure::error(
-                "fmi2SetFMUstate: the state's arrays do not fit this FMU",
-            ));
-        }
-        if snapshot.values.len() != self.values.len() {
-            return Err(Failure::error(
-                "fmi2SetFMUstate: the state belongs to a different FMU (variable count differs)",
-            ));
-        }
-        let parameters_differ = self
-            .variables
-            .iter()
-            .zip(self.values.iter().zip(&snapshot.values))
-            .any(|(v, (a, b))| v.causality == Causality::Parameter && a != b);
-        self.values = snapshot.values.clone();
-        if parameters_differ || self.rebuild {
-            self.rebuild_system()
-                .map_err(|f| f.named("fmi2SetFMUstate"))?;
-        }
-        self.equilibrium.restore(snapshot.warm.clone());
-        self.phase = snapshot.phase;
-        self.time = snapshot.time;
-        self.solution = snapshot.solution.clone();
-        self.solved = snapshot.solved;
-        self.solved_poses = snapshot.solved_poses.clone();
-        self.failed = None;
-        self.terminated = false;
-        self.linearization = None;
-        self.loads = None;
-        Ok(Status::Ok)
+        self.run(Call::SetFMUstate, |i| {
+            if snapshot.guid != i.guid {
+                return Err(Failure::error(format!(
+                    "fmi2SetFMUstate: the state belongs to another FMU (saved by GUID {}, this \
+                     FMU is {})",
+                    snapshot.guid, i.guid
+                )));
+            }
+            let after_panic = i.phase == Phase::Error;
+            i.model.restore(snapshot, after_panic)?;
+            i.phase = snapshot.phase;
+            i.failed_step = (snapshot.phase == Phase::StepFailed).then_some(snapshot.time);
+            Ok(Status::Ok)
+        })
+    }
+
+    /// fmi2GetDirectionalDerivative (see `derivatives.rs`).
+    pub fn directional_derivative(
+        &mut self,
+        unknowns: &[u32],
+        knowns: &[u32],
+        dv_known: &[f64],
+        dv_unknown: &mut [f64],
+    ) -> Result<Status, Failure> {
+        self.run(Call::GetDirectionalDerivative, |i| {
+            let phase = i.phase;
+            i.model
+                .directional_derivative(unknowns, knowns, dv_known, dv_unknown, phase)
+        })
     }
 
     pub fn phase(&self) -> Phase {
@@ -1042,68 +432,11 @@ impl Instance {
 
     /// Checks that a snapshot's arrays fit this instance (for deserialized states).
     pub fn fits(&self, snapshot: &Snapshot) -> bool {
-        let system = self.equilibrium.system();
-        snapshot.values.len() == self.values.len()
-            && snapshot.warm.positions.len() == system.nodes.len()
-            && snapshot.warm.lengths.len() == system.elements.len()
-            && snapshot.warm.guesses.len() == system.elements.len()
-            && snapshot.solved_poses.len() == system.bodies.len()
-            && snapshot
-                .solution
-                .as_ref()
-                .is_none_or(|s| s.elements.len() == system.elements.len())
+        self.model.fits(snapshot)
     }
 
     /// The FMU's GUID.
     pub fn guid(&self) -> &str {
         &self.guid
-    }
-
-    /// The code of a phase, for serialization.
-    pub fn phase_code(phase: Phase) -> u8 {
-        phase.code()
-    }
-
-    /// A phase from its code.
-    pub fn phase_from_code(code: u8) -> Option<Phase> {
-        Phase::from_code(code)
-    }
-}
-
-/// The global angular-velocity axis of Euler angle `k` (0 roll, 1 pitch, 2 yaw) for
-/// R = Rz(yaw) Ry(pitch) Rx(roll): roll turns about Rz Ry e_x, pitch about Rz e_y, yaw about e_z.
-pub(super) fn euler_rate_axis(pose: &Pose, k: usize) -> [f64; 3] {
-    let [_, pitch, yaw] = pose.rotation;
-    let (sp, cp) = pitch.sin_cos();
-    let (sy, cy) = yaw.sin_cos();
-    match k {
-        0 => [cy * cp, sy * cp, -sp],
-        1 => [-sy, cy, 0.0],
-        _ => [0.0, 0.0, 1.0],
-    }
-}
-
-/// Each body's reference point from the deck and a zero pose.
-fn zero_poses(system: &System) -> Vec<([f64; 3], Pose)> {
-    system
-        .bodies
-        .iter()
-        .map(|b| (b.reference, Pose::default()))
-        .collect()
-}
-
-/// Physical limits of parameters that would otherwise fail deep in the solver.
-fn check_parameter(v: &Variable, value: f64) -> Result<(), String> {
-    match v.binding {
-        Binding::Depth | Binding::Rho | Binding::Gravity | Binding::Length { .. }
-            if value <= 0.0 =>
-        {
-            Err(format!("{} must be positive, got {value}", v.name))
-        }
-        Binding::OnFailure if OnFailure::from_code(value).is_none() => Err(format!(
-            "{} must be 1 (stop) or 2 (hold), got {value}",
-            v.name
-        )),
-        _ => Ok(()),
     }
 }

@@ -3,6 +3,8 @@
 pub mod derivatives;
 pub mod export;
 pub mod instance;
+pub mod model;
+pub mod phase;
 pub mod state;
 pub mod structure;
 pub mod variables;

@@ -7,7 +7,8 @@
 //! variable table).
 #![allow(non_snake_case)]
 
-use super::instance::{Instance, Snapshot};
+use super::model::Snapshot;
+use super::phase::Phase;
 use crate::catenary::Regime;
 use crate::element::ElementSolution;
 use crate::equilibrium::{ElementState, Solution, WarmStart, WarmState};
@@ -153,7 +154,7 @@ pub fn serialize(s: &Snapshot) -> Vec<u8> {
     w.0.extend_from_slice(&VERSION.to_le_bytes());
     w.u64(s.guid.len() as u64);
     w.0.extend_from_slice(s.guid.as_bytes());
-    w.u8(Instance::phase_code(s.phase));
+    w.u8(s.phase.code());
     w.f64(s.time);
     w.u8(s.solved as u8);
     w.u64(s.solved_poses.len() as u64);
@@ -262,8 +263,10 @@ pub fn deserialize(bytes: &[u8], guid: &str) -> Result<Snapshot, String> {
         ));
     }
     let code = r.u8()?;
-    let phase =
-        Instance::phase_from_code(code).ok_or_else(|| format!("unknown phase code {code}"))?;
+    let phase = Phase::from_code(code).ok_or_else(|| format!("unknown phase code {code}"))?;
+    if phase == Phase::Error {
+        return Err("it was saved in the error phase, where no state is saved".to_string());
+    }
     let time = r.f64()?;
     let solved = r.u8()? != 0;
     let n = r.len(72)?;

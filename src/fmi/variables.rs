@@ -173,20 +173,49 @@ pub enum VarType {
 /// What the master does when a pose cannot be solved (`solver.on_failure`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum OnFailure {
-    /// 1: fmi2DoStep returns fmi2Discard and asks the master to stop (fmi2Terminated).
+    /// 1: fmi2DoStep returns fmi2Discard and asks the master to stop (fmi2Terminated); the
+    /// instance then refuses fmi2DoStep until a restore or a reset.
     Stop = 1,
     /// 2: fmi2DoStep returns fmi2Warning; the outputs hold the last good solution.
     Hold = 2,
+    /// 3: as hold, but fmi2DoStep returns fmi2OK (the reason is logged as a warning with
+    /// status fmi2OK): `solver.ok` is the only signal, for masters that stop at a warning.
+    HoldQuietly = 3,
 }
 
 impl OnFailure {
+    /// The codes' meanings, for messages.
+    pub const CHOICES: &'static str = "1 (stop), 2 (hold) or 3 (hold quietly)";
+
     pub fn from_code(code: f64) -> Option<OnFailure> {
         match code {
             1.0 => Some(OnFailure::Stop),
             2.0 => Some(OnFailure::Hold),
+            3.0 => Some(OnFailure::HoldQuietly),
             _ => None,
         }
     }
+
+    /// How messages name the mode.
+    pub fn name(self) -> &'static str {
+        match self {
+            OnFailure::Stop => "stop",
+            OnFailure::Hold => "hold",
+            OnFailure::HoldQuietly => "hold quietly",
+        }
+    }
+}
+
+/// FMI variability: which values a variable takes when.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Variability {
+    /// A parameter set only before fmi2ExitInitializationMode.
+    Fixed,
+    /// A parameter the master may change between steps.
+    Tunable,
+    /// Changes only at communication points and not continuously with the inputs.
+    Discrete,
+    Continuous,
 }
 
 /// What a variable stands for.
@@ -258,11 +287,15 @@ pub struct Variable {
     pub value_reference: u32,
     pub description: String,
     pub causality: Causality,
+    pub variability: Variability,
     pub kind: VarType,
     /// The unit's name in UnitDefinitions ("" for Integer and Boolean variables).
     pub unit: &'static str,
     /// Start value (parameters and inputs).
     pub start: Option<f64>,
+    /// Bounds of the values the master may set (inclusive).
+    pub min: Option<f64>,
+    pub max: Option<f64>,
     pub binding: Binding,
 }
 
@@ -270,9 +303,7 @@ impl Variable {
     /// A Real output that changes continuously with the inputs (everything but `solver.*`):
     /// what fmi2GetDirectionalDerivative differentiates.
     pub fn is_continuous_output(&self) -> bool {
-        self.causality == Causality::Output
-            && self.kind == VarType::Real
-            && !matches!(self.binding, Binding::Residual)
+        self.causality == Causality::Output && self.variability == Variability::Continuous
     }
 
     /// The display unit the modelDescription proposes for the variable, if any.
@@ -365,6 +396,20 @@ fn body_stiffness_unit(row: usize, col: usize) -> &'static str {
     }
 }
 
+/// What a failed step returns may change between steps: `solver.on_failure` is the one tunable
+/// parameter; the others are fixed (they rebuild the system). Outputs are continuous but for
+/// the solver's (`solver.*`: counts, flags and a residual).
+fn variability_of(causality: Causality, kind: VarType, binding: Binding) -> Variability {
+    match (causality, binding) {
+        (Causality::Parameter, Binding::OnFailure) => Variability::Tunable,
+        (Causality::Parameter, _) => Variability::Fixed,
+        (Causality::Input, _) => Variability::Continuous,
+        (Causality::Output, Binding::Residual) => Variability::Discrete,
+        (Causality::Output, _) if kind == VarType::Real => Variability::Continuous,
+        (Causality::Output, _) => Variability::Discrete,
+    }
+}
+
 /// The variable table of `system` built with `options`. Value references are 1, 2, ... in
 /// table order.
 pub fn variables(system: &System, options: &BuildOptions) -> Vec<Variable> {
@@ -381,14 +426,22 @@ pub fn variables(system: &System, options: &BuildOptions) -> Vec<Variable> {
             Binding::Ok => VarType::Boolean,
             _ => VarType::Real,
         };
+        let variability = variability_of(causality, kind, binding);
+        let (min, max) = match binding {
+            Binding::OnFailure => (Some(1.0), Some(3.0)),
+            _ => (None, None),
+        };
         table.push(Variable {
             name,
             value_reference,
             description,
             causality,
+            variability,
             kind,
             unit,
             start,
+            min,
+            max,
             binding,
         });
     };
@@ -665,7 +718,8 @@ pub fn variables(system: &System, options: &BuildOptions) -> Vec<Variable> {
         "solver.on_failure".into(),
         "What a pose that cannot be solved does: 1 = stop (fmi2DoStep returns fmi2Discard and \
          asks the master to stop), 2 = hold (fmi2DoStep returns fmi2Warning, the outputs keep \
-         the last good solution and solver.ok is false)"
+         the last good solution and solver.ok is false), 3 = hold quietly (as hold, but \
+         fmi2DoStep returns fmi2OK: solver.ok is the only signal)"
             .into(),
         Parameter,
         "",
@@ -711,8 +765,16 @@ pub fn guid(deck_text: &str, options: &BuildOptions, table: &[Variable]) -> Stri
     text.push_str(&options.to_text());
     for v in table {
         text.push_str(&format!(
-            "\u{0}{}|{}|{:?}|{:?}|{}|{:?}",
-            v.name, v.value_reference, v.causality, v.kind, v.unit, v.start
+            "\u{0}{}|{}|{:?}|{:?}|{:?}|{}|{:?}|{:?}|{:?}",
+            v.name,
+            v.value_reference,
+            v.causality,
+            v.variability,
+            v.kind,
+            v.unit,
+            v.start,
+            v.min,
+            v.max
         ));
     }
     let mut a: u64 = 0xcbf2_9ce4_8422_2325;
