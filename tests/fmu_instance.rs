@@ -15,6 +15,9 @@
 //! the reference point at a small rotation, is far above it).
 #![allow(non_snake_case)]
 
+#[path = "../fuzz/fmi_calls.rs"]
+mod fmi_calls;
+
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex};
@@ -1105,4 +1108,43 @@ fn several_bodies_step_as_msqs_solve() {
     );
     assert_eq!(out[0], good);
     assert!(!ok(&mut i, &table));
+}
+
+/// Seeded random sequences of fmi2 calls through the C entry points, checked against the
+/// phase table (fuzz/fmi_calls.rs, the `fmi_calls` fuzz target's oracle, on stable).
+#[test]
+fn random_call_sequences_keep_to_the_phase_table() {
+    let mut seed: u64 = 0x9e37_79b9_7f4a_7c15;
+    let mut total = fmi_calls::Summary::default();
+    for _ in 0..200 {
+        let bytes: Vec<u8> = (0..600)
+            .map(|_| {
+                // xorshift64
+                seed ^= seed << 13;
+                seed ^= seed >> 7;
+                seed ^= seed << 17;
+                (seed >> 24) as u8
+            })
+            .collect();
+        let summary = fmi_calls::check_calls(&bytes);
+        total.calls += summary.calls;
+        for (t, n) in total.in_phase.iter_mut().zip(summary.in_phase) {
+            *t += n;
+        }
+    }
+    assert!(total.calls > 10_000, "{total:?}");
+    // Every phase but Error (only a panic leads there) is reached and tried.
+    for phase in [
+        Phase::Instantiated,
+        Phase::InitializationMode,
+        Phase::StepComplete,
+        Phase::StepFailed,
+        Phase::Terminated,
+    ] {
+        assert!(
+            total.in_phase[phase.code() as usize] > 100,
+            "{phase:?}: {total:?}"
+        );
+    }
+    assert_eq!(total.in_phase[Phase::Error.code() as usize], 0, "{total:?}");
 }
