@@ -161,7 +161,7 @@ impl Bytes<'_> {
 
     /// True with probability about 1/n.
     fn one_in(&mut self, n: u8) -> bool {
-        self.byte() % n == 0
+        self.byte().is_multiple_of(n)
     }
 }
 
@@ -633,7 +633,7 @@ impl Run {
     /// A state pointer to pass: one made (live or freed), null, or one never made.
     fn some_state(&mut self, b: &mut Bytes) -> (fmi2FMUstate, Option<StateInfo>) {
         let k = b.byte() as usize;
-        if k % 8 == 0 {
+        if k.is_multiple_of(8) {
             return (ptr::null_mut(), None);
         }
         if k % 8 == 1 || self.states.is_empty() {
