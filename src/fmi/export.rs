@@ -12,7 +12,7 @@
 //! pointers: a call with a freed or foreign fmi2Component (a double fmi2FreeInstance, a call
 //! after it) or fmi2FMUstate is refused with fmi2Error instead of touching freed memory. (An
 //! address that the allocator has since reused for a new instance cannot be told apart.)
-#![allow(non_snake_case)]
+#![allow(non_snake_case)] // the FMI functions and their arguments, as the standard spells them
 #![allow(clippy::missing_safety_doc)] // the FMI 2.0 standard is the contract of every function
 
 use std::collections::HashSet;

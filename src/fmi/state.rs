@@ -5,7 +5,6 @@
 //! anything else is read, so every single-bit error (and every error burst up to 32 bits) is
 //! refused; the GUID then refuses a state of another FMU (another deck, build options or
 //! variable table).
-#![allow(non_snake_case)]
 
 use super::model::Snapshot;
 use super::phase::Phase;
@@ -90,6 +89,7 @@ impl Reader<'_> {
     fn point(&mut self) -> Result<[f64; 3], String> {
         Ok([self.f64()?, self.f64()?, self.f64()?])
     }
+    #[allow(non_snake_case)] // the paper's L, H, V, HA, VA, LB
     fn element(&mut self) -> Result<ElementState, String> {
         let (l, h, dx, dy, L) = (
             self.f64()?,
@@ -227,9 +227,9 @@ fn read_elements(r: &mut Reader) -> Result<Vec<ElementState>, String> {
     (0..n).map(|_| r.element()).collect()
 }
 
-/// A snapshot from `serialize`'s bytes, written by the FMU whose GUID is `guid`; an error
-/// says what is wrong with them (corrupted, another FMU's, another format version).
-pub fn deserialize(bytes: &[u8], guid: &str) -> Result<Snapshot, String> {
+/// The body of `serialize`'s bytes (without the checksum), checked: long enough, the magic,
+/// the CRC-32; an error says what is wrong.
+fn checked_body(bytes: &[u8]) -> Result<&[u8], String> {
     if bytes.len() < MAGIC.len() + CHECKSUM {
         return Err(format!(
             "the state is {} bytes long: too short to be an msqs FMU state",
@@ -247,81 +247,122 @@ pub fn deserialize(bytes: &[u8], guid: &str) -> Result<Snapshot, String> {
             "the state is corrupted: its CRC-32 is {computed:08x}, it says {stored:08x}"
         ));
     }
-    let mut r = Reader { bytes: body, at: 4 };
-    let version = u32::from_le_bytes(r.take(4)?.try_into().expect("4 bytes"));
-    if version != VERSION {
-        return Err(format!(
-            "msqs FMU state version {version}, expected {VERSION}"
-        ));
+    Ok(body)
+}
+
+impl Reader<'_> {
+    /// The format version and the GUID of the FMU that wrote the state, which must be `guid`.
+    fn header(&mut self, guid: &str) -> Result<String, String> {
+        let version = u32::from_le_bytes(self.take(4)?.try_into().expect("4 bytes"));
+        if version != VERSION {
+            return Err(format!(
+                "msqs FMU state version {version}, expected {VERSION}"
+            ));
+        }
+        let n = self.len(1)?;
+        let written_by = String::from_utf8_lossy(self.take(n)?).into_owned();
+        if written_by != guid {
+            return Err(format!(
+                "the state belongs to another FMU: it was saved by GUID {written_by}, this FMU \
+                 is {guid} (another deck, build options or msqs version)"
+            ));
+        }
+        Ok(written_by)
     }
-    let n = r.len(1)?;
-    let written_by = String::from_utf8_lossy(r.take(n)?).into_owned();
-    if written_by != guid {
-        return Err(format!(
-            "the state belongs to another FMU: it was saved by GUID {written_by}, this FMU is \
-             {guid} (another deck, build options or msqs version)"
-        ));
+
+    /// The phase: any but Error (no state is saved there).
+    fn phase(&mut self) -> Result<Phase, String> {
+        let code = self.u8()?;
+        let phase = Phase::from_code(code).ok_or_else(|| format!("unknown phase code {code}"))?;
+        if phase == Phase::Error {
+            return Err("it was saved in the error phase, where no state is saved".to_string());
+        }
+        Ok(phase)
     }
-    let code = r.u8()?;
-    let phase = Phase::from_code(code).ok_or_else(|| format!("unknown phase code {code}"))?;
-    if phase == Phase::Error {
-        return Err("it was saved in the error phase, where no state is saved".to_string());
+
+    fn f64s(&mut self) -> Result<Vec<f64>, String> {
+        let n = self.len(8)?;
+        (0..n).map(|_| self.f64()).collect()
     }
-    let time = r.f64()?;
-    let solved = r.u8()? != 0;
-    let n = r.len(72)?;
-    let mut solved_poses = Vec::with_capacity(n);
-    for _ in 0..n {
-        let reference = r.point()?;
-        let pose = Pose {
-            translation: r.point()?,
-            rotation: r.point()?,
-        };
-        solved_poses.push((reference, pose));
+
+    /// Each body's reference point and pose.
+    fn poses(&mut self) -> Result<Vec<([f64; 3], Pose)>, String> {
+        let n = self.len(72)?;
+        let mut solved_poses = Vec::with_capacity(n);
+        for _ in 0..n {
+            let reference = self.point()?;
+            let pose = Pose {
+                translation: self.point()?,
+                rotation: self.point()?,
+            };
+            solved_poses.push((reference, pose));
+        }
+        Ok(solved_poses)
     }
-    let n = r.len(8)?;
-    let values = (0..n).map(|_| r.f64()).collect::<Result<Vec<_>, _>>()?;
-    let positions = read_points(&mut r)?;
-    let n = r.len(8)?;
-    let lengths = (0..n).map(|_| r.f64()).collect::<Result<Vec<_>, _>>()?;
-    let n = r.len(1)?;
-    let mut guesses = Vec::with_capacity(n);
-    for _ in 0..n {
-        guesses.push(match r.u8()? {
-            0 => None,
-            _ => {
-                let (l, h, H, V) = (r.f64()?, r.f64()?, r.f64()?, r.f64()?);
-                let K = [[r.f64()?, r.f64()?], [r.f64()?, r.f64()?]];
-                Some(WarmStart { l, h, H, V, K })
-            }
-        });
+
+    /// The elements' warm starts.
+    #[allow(non_snake_case)] // the paper's H, V and the element's stiffness K
+    fn guesses(&mut self) -> Result<Vec<Option<WarmStart>>, String> {
+        let n = self.len(1)?;
+        let mut guesses = Vec::with_capacity(n);
+        for _ in 0..n {
+            guesses.push(match self.u8()? {
+                0 => None,
+                _ => {
+                    let (l, h, H, V) = (self.f64()?, self.f64()?, self.f64()?, self.f64()?);
+                    let K = [[self.f64()?, self.f64()?], [self.f64()?, self.f64()?]];
+                    Some(WarmStart { l, h, H, V, K })
+                }
+            });
+        }
+        Ok(guesses)
     }
-    let converged = match r.u8()? {
-        0 => None,
-        _ => Some((read_points(&mut r)?, read_elements(&mut r)?)),
-    };
-    let solution = match r.u8()? {
-        0 => None,
-        _ => Some(Solution {
-            positions: read_points(&mut r)?,
-            elements: read_elements(&mut r)?,
-            node_forces: read_points(&mut r)?,
-            iterations: r.u64()? as usize,
-            residual: r.f64()?,
-            force_scale: r.f64()?,
+
+    fn solution(&mut self) -> Result<Option<Solution>, String> {
+        if self.u8()? == 0 {
+            return Ok(None);
+        }
+        Ok(Some(Solution {
+            positions: read_points(self)?,
+            elements: read_elements(self)?,
+            node_forces: read_points(self)?,
+            iterations: self.u64()? as usize,
+            residual: self.f64()?,
+            force_scale: self.f64()?,
             seabed_reactions: {
-                let n = r.len(1)?;
+                let n = self.len(1)?;
                 let mut reactions = Vec::with_capacity(n);
                 for _ in 0..n {
-                    reactions.push(match r.u8()? {
+                    reactions.push(match self.u8()? {
                         0 => None,
-                        _ => Some(r.f64()?),
+                        _ => Some(self.f64()?),
                     });
                 }
                 reactions
             },
-        }),
+        }))
+    }
+}
+
+/// A snapshot from `serialize`'s bytes, written by the FMU whose GUID is `guid`; an error
+/// says what is wrong with them (corrupted, another FMU's, another format version).
+pub fn deserialize(bytes: &[u8], guid: &str) -> Result<Snapshot, String> {
+    let body = checked_body(bytes)?;
+    let mut r = Reader { bytes: body, at: 4 };
+    let written_by = r.header(guid)?;
+    let phase = r.phase()?;
+    let time = r.f64()?;
+    let solved = r.u8()? != 0;
+    let solved_poses = r.poses()?;
+    let values = r.f64s()?;
+    let positions = read_points(&mut r)?;
+    let lengths = r.f64s()?;
+    let guesses = r.guesses()?;
+    let converged = match r.u8()? {
+        0 => None,
+        _ => Some((read_points(&mut r)?, read_elements(&mut r)?)),
     };
+    let solution = r.solution()?;
     if r.at != body.len() {
         return Err(format!(
             "{} bytes left over after the state",

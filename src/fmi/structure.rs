@@ -48,163 +48,261 @@ pub struct OutputDependencies {
     pub parameters: Vec<usize>,
 }
 
+/// The node graph of a system: its groups of elements and what meets where.
+struct Graph<'a> {
+    system: &'a System,
+    /// The group of each element.
+    group: Vec<usize>,
+    /// Per group: its Vessel nodes and its elements.
+    group_vessels: Vec<BTreeSet<usize>>,
+    group_elements: Vec<Vec<usize>>,
+    /// The groups that meet at each node.
+    node_groups: Vec<BTreeSet<usize>>,
+    /// The groups the seabed (the depth) enters.
+    on_seabed: Vec<bool>,
+    /// The body of each Vessel node (usize::MAX for other nodes), and the groups at each
+    /// body's nodes.
+    owner: Vec<usize>,
+    body_groups: Vec<BTreeSet<usize>>,
+    /// Node axes whose force is given: equations, so a Vessel node's load there is constant.
+    given_force: Vec<[bool; 3]>,
+    /// The number of elements at each node.
+    element_count: Vec<usize>,
+    /// The Vessel nodes, in deck order (the rows and columns of K_nodes by three).
+    vessels: Vec<usize>,
+}
+
+impl<'a> Graph<'a> {
+    fn new(system: &'a System) -> Graph<'a> {
+        let group = system.element_groups();
+        let n_groups = system.elements.len();
+        let mut group_vessels = vec![BTreeSet::new(); n_groups];
+        let mut group_elements = vec![Vec::new(); n_groups];
+        let mut node_groups = vec![BTreeSet::new(); system.nodes.len()];
+        let mut element_count = vec![0usize; system.nodes.len()];
+        for (i, e) in system.elements.iter().enumerate() {
+            group_elements[group[i]].push(i);
+            for node in [e.anchor, e.fairlead] {
+                if system.nodes[node].kind == NodeKind::Vessel {
+                    group_vessels[group[i]].insert(node);
+                }
+                node_groups[node].insert(group[i]);
+                element_count[node] += 1;
+            }
+        }
+        let mut on_seabed = vec![false; n_groups];
+        for (i, e) in system.elements.iter().enumerate() {
+            if e.properties.anchor_on_seabed
+                || seabed_node(system, e.anchor)
+                || seabed_node(system, e.fairlead)
+            {
+                on_seabed[group[i]] = true;
+            }
+        }
+        let mut owner = vec![usize::MAX; system.nodes.len()];
+        let mut body_groups = vec![BTreeSet::new(); system.bodies.len()];
+        for (b, body) in system.bodies.iter().enumerate() {
+            for &k in &body.nodes {
+                owner[k] = b;
+                body_groups[b].extend(node_groups[k].iter().copied());
+            }
+        }
+        let mut given_force = vec![[false; 3]; system.nodes.len()];
+        for eq in &system.equations {
+            given_force[eq.node][eq.axis as usize] = true;
+        }
+        Graph {
+            system,
+            group,
+            group_vessels,
+            group_elements,
+            node_groups,
+            on_seabed,
+            owner,
+            body_groups,
+            given_force,
+            element_count,
+            vessels: system.vessel_nodes(),
+        }
+    }
+
+    /// A Vessel node with one element whose vertical force is given: that element's V is it.
+    fn alone_at_given_z(&self, node: usize) -> bool {
+        self.system.nodes[node].kind == NodeKind::Vessel
+            && self.given_force[node][2]
+            && self.element_count[node] == 1
+    }
+
+    /// A body's force along an axis is constant if each of its nodes' force is given.
+    fn all_given(&self, b: usize, axis: usize) -> bool {
+        let nodes = &self.system.bodies[b].nodes;
+        !nodes.is_empty() && nodes.iter().all(|&v| self.given_force[v][axis])
+    }
+
+    /// The groups that body block (i, j) of the coupled stiffness depends on.
+    fn block_groups(&self, i: usize, j: usize) -> BTreeSet<usize> {
+        if i == j {
+            self.body_groups[i].clone()
+        } else {
+            self.body_groups[i]
+                .intersection(&self.body_groups[j])
+                .copied()
+                .collect()
+        }
+    }
+
+    /// The groups an output that is not a body's (load or stiffness block) depends on.
+    fn groups_of(&self, binding: Binding) -> BTreeSet<usize> {
+        let vessels = &self.vessels;
+        match binding {
+            Binding::VesselLoad { node, axis } if self.given_force[node][axis] => BTreeSet::new(),
+            Binding::VesselLoad { node, .. } => self.node_groups[node].clone(),
+            Binding::Line {
+                element,
+                quantity: LineQuantity::V,
+            } if self.alone_at_given_z(self.system.elements[element].fairlead) => BTreeSet::new(),
+            Binding::Line { element, .. } | Binding::SolvedLength { element } => {
+                BTreeSet::from([self.group[element]])
+            }
+            Binding::NodePosition { node, .. } => self.node_groups[node].clone(),
+            Binding::Stiffness { row, .. } if self.given_force[vessels[row / 3]][row % 3] => {
+                BTreeSet::new()
+            }
+            Binding::Stiffness { row, col } => {
+                let (a, b) = (vessels[row / 3], vessels[col / 3]);
+                self.node_groups[a]
+                    .intersection(&self.node_groups[b])
+                    .copied()
+                    .collect()
+            }
+            Binding::Ok | Binding::Iterations | Binding::Residual => {
+                self.group.iter().copied().collect()
+            }
+            _ => BTreeSet::new(),
+        }
+    }
+}
+
+/// Whether node `k` may touch the seabed: placed on it (e.g. at `depth`), or a Connect node
+/// that may rest on it. A Connect node whose net external load is not downward
+/// (M g - rho g B - FZ <= 0: a buoy) never rests there: its lines pull it towards nodes at or
+/// above the seabed.
+fn seabed_node(system: &System, k: usize) -> bool {
+    let env = &system.environment;
+    let n = &system.nodes[k];
+    if n.iterated[2] {
+        let down =
+            n.mass * env.g - env.rho * env.g * n.displaced_volume - n.force[2].unwrap_or(0.0);
+        n.seabed_contact && down > 0.0
+    } else {
+        (n.position[2] + env.depth).abs() <= 1e-9 * env.depth
+    }
+}
+
+/// The variable indices of the knowns: each node's position inputs, each body's pose inputs
+/// and reference point, the parameters.
+struct Knowns {
+    node_inputs: Vec<Vec<usize>>,
+    pose_inputs: Vec<Vec<usize>>,
+    environment: Vec<usize>,
+    depth: Option<usize>,
+    reference: Vec<Vec<usize>>,
+    /// The length parameter of each element that is not iterated (an iterated length's
+    /// parameter is only the solve's initial guess).
+    length: Vec<Option<usize>>,
+    /// Every Real parameter, the guesses of iterated lengths too.
+    real_parameters: Vec<usize>,
+}
+
+impl Knowns {
+    fn new(system: &System, table: &[Variable]) -> Knowns {
+        let n_bodies = system.bodies.len();
+        let mut k = Knowns {
+            node_inputs: vec![Vec::new(); system.nodes.len()],
+            pose_inputs: vec![Vec::new(); n_bodies],
+            environment: Vec::new(),
+            depth: None,
+            reference: vec![Vec::new(); n_bodies],
+            length: vec![None; system.elements.len()],
+            real_parameters: Vec::new(),
+        };
+        for (index, v) in table.iter().enumerate() {
+            match v.binding {
+                Binding::VesselPosition { node, .. } => k.node_inputs[node].push(index),
+                Binding::Pose { dof } => k.pose_inputs[dof / 6].push(index),
+                Binding::Depth => k.depth = Some(index),
+                Binding::Rho | Binding::Gravity => k.environment.push(index),
+                Binding::Reference { axis } => k.reference[axis / 3].push(index),
+                Binding::Length { element } if !system.elements[element].length_iterated => {
+                    k.length[element] = Some(index)
+                }
+                _ => {}
+            }
+            if matches!(
+                v.binding,
+                Binding::Depth
+                    | Binding::Rho
+                    | Binding::Gravity
+                    | Binding::Length { .. }
+                    | Binding::Reference { .. }
+            ) {
+                k.real_parameters.push(index);
+            }
+        }
+        k
+    }
+}
+
+/// What a set of groups depends on: (inputs, parameters).
+fn of_groups(
+    graph: &Graph,
+    knowns: &Knowns,
+    mode: InputMode,
+    groups: &BTreeSet<usize>,
+) -> (Vec<usize>, Vec<usize>) {
+    let mut inputs = BTreeSet::new();
+    let mut parameters = BTreeSet::new();
+    let mut bodies = BTreeSet::new();
+    for &g in groups {
+        for &node in &graph.group_vessels[g] {
+            match mode {
+                InputMode::Nodes => inputs.extend(knowns.node_inputs[node].iter().copied()),
+                InputMode::Pose => {
+                    bodies.insert(graph.owner[node]);
+                }
+            }
+        }
+        for &e in &graph.group_elements[g] {
+            parameters.extend(knowns.length[e]);
+        }
+    }
+    if !groups.is_empty() {
+        parameters.extend(knowns.environment.iter().copied());
+    }
+    if groups.iter().any(|&g| graph.on_seabed[g]) {
+        parameters.extend(knowns.depth);
+    }
+    for &b in &bodies {
+        inputs.extend(knowns.pose_inputs[b].iter().copied());
+        parameters.extend(knowns.reference[b].iter().copied());
+    }
+    (
+        inputs.into_iter().collect(),
+        parameters.into_iter().collect(),
+    )
+}
+
 /// Every output's dependencies, in table order.
 pub fn dependencies(
     system: &System,
     mode: InputMode,
     table: &[Variable],
 ) -> Vec<OutputDependencies> {
-    let group = system.element_groups();
-    let n_groups = system.elements.len();
-    // Per group: its Vessel nodes and its elements.
-    let mut group_vessels = vec![BTreeSet::new(); n_groups];
-    let mut group_elements = vec![Vec::new(); n_groups];
-    for (i, e) in system.elements.iter().enumerate() {
-        group_elements[group[i]].push(i);
-        for node in [e.anchor, e.fairlead] {
-            if system.nodes[node].kind == NodeKind::Vessel {
-                group_vessels[group[i]].insert(node);
-            }
-        }
-    }
-    // The groups that meet at each node.
-    let mut node_groups = vec![BTreeSet::new(); system.nodes.len()];
-    for (i, e) in system.elements.iter().enumerate() {
-        node_groups[e.anchor].insert(group[i]);
-        node_groups[e.fairlead].insert(group[i]);
-    }
-    let vessels = system.vessel_nodes();
-    let all_groups: BTreeSet<usize> = group.iter().copied().collect();
-    // The groups the seabed (the depth) enters: a line that may lie on it (its anchor there),
-    // a node placed on it (e.g. at `depth`), a Connect node that may rest on it. A Connect node
-    // whose net external load is not downward (M g - rho g B - FZ <= 0: a buoy) never rests
-    // there: its lines pull it towards nodes at or above the seabed.
-    let depth = system.environment.depth;
-    let (rho, g) = (system.environment.rho, system.environment.g);
-    let seabed_node = |k: usize| {
-        let n = &system.nodes[k];
-        if n.iterated[2] {
-            let down = n.mass * g - rho * g * n.displaced_volume - n.force[2].unwrap_or(0.0);
-            n.seabed_contact && down > 0.0
-        } else {
-            (n.position[2] + depth).abs() <= 1e-9 * depth
-        }
-    };
-    let mut on_seabed = vec![false; n_groups];
-    for (i, e) in system.elements.iter().enumerate() {
-        if e.properties.anchor_on_seabed || seabed_node(e.anchor) || seabed_node(e.fairlead) {
-            on_seabed[group[i]] = true;
-        }
-    }
-    // The body of each Vessel node, and the groups at each body's nodes.
-    let n_bodies = system.bodies.len();
-    let mut owner = vec![usize::MAX; system.nodes.len()];
-    let mut body_groups = vec![BTreeSet::new(); n_bodies];
-    for (b, body) in system.bodies.iter().enumerate() {
-        for &k in &body.nodes {
-            owner[k] = b;
-            body_groups[b].extend(node_groups[k].iter().copied());
-        }
-    }
-
-    // Vessel node axes whose force is given: equations, so their load is constant.
-    let mut given_force = vec![[false; 3]; system.nodes.len()];
-    for eq in &system.equations {
-        given_force[eq.node][eq.axis as usize] = true;
-    }
-    let mut element_count = vec![0usize; system.nodes.len()];
-    for e in &system.elements {
-        element_count[e.anchor] += 1;
-        element_count[e.fairlead] += 1;
-    }
-    let alone_at_given_z = |node: usize| {
-        system.nodes[node].kind == NodeKind::Vessel
-            && given_force[node][2]
-            && element_count[node] == 1
-    };
-    // A body's force along an axis is constant if each of its nodes' force is given.
-    let all_given = |b: usize, axis: usize| {
-        let nodes = &system.bodies[b].nodes;
-        !nodes.is_empty() && nodes.iter().all(|&v| given_force[v][axis])
-    };
-    // Variable indices of each node's position inputs, each body's pose inputs and reference
-    // point, the parameters.
-    let mut node_inputs = vec![Vec::new(); system.nodes.len()];
-    let mut pose_inputs = vec![Vec::new(); n_bodies];
-    let mut environment = Vec::new();
-    let mut depth_parameter = None;
-    let mut reference = vec![Vec::new(); n_bodies];
-    let mut length_parameter = vec![None; system.elements.len()];
-    for (index, v) in table.iter().enumerate() {
-        match v.binding {
-            Binding::VesselPosition { node, .. } => node_inputs[node].push(index),
-            Binding::Pose { dof } => pose_inputs[dof / 6].push(index),
-            Binding::Depth => depth_parameter = Some(index),
-            Binding::Rho | Binding::Gravity => environment.push(index),
-            Binding::Reference { axis } => reference[axis / 3].push(index),
-            // An iterated length's parameter is only the solve's initial guess.
-            Binding::Length { element } if !system.elements[element].length_iterated => {
-                length_parameter[element] = Some(index)
-            }
-            _ => {}
-        }
-    }
-
-    // What a set of groups depends on.
-    let of_groups = |groups: &BTreeSet<usize>| -> (Vec<usize>, Vec<usize>) {
-        let mut inputs = BTreeSet::new();
-        let mut parameters = BTreeSet::new();
-        let mut bodies = BTreeSet::new();
-        for &g in groups {
-            for &node in &group_vessels[g] {
-                match mode {
-                    InputMode::Nodes => inputs.extend(node_inputs[node].iter().copied()),
-                    InputMode::Pose => {
-                        bodies.insert(owner[node]);
-                    }
-                }
-            }
-            for &e in &group_elements[g] {
-                parameters.extend(length_parameter[e]);
-            }
-        }
-        if !groups.is_empty() {
-            parameters.extend(environment.iter().copied());
-        }
-        if groups.iter().any(|&g| on_seabed[g]) {
-            parameters.extend(depth_parameter);
-        }
-        for &b in &bodies {
-            inputs.extend(pose_inputs[b].iter().copied());
-            parameters.extend(reference[b].iter().copied());
-        }
-        (
-            inputs.into_iter().collect(),
-            parameters.into_iter().collect(),
-        )
-    };
-    let node_group = |node: usize| node_groups[node].clone();
-    // The groups that body block (i, j) of the coupled stiffness depends on.
-    let block_groups = |i: usize, j: usize| -> BTreeSet<usize> {
-        if i == j {
-            body_groups[i].clone()
-        } else {
-            body_groups[i]
-                .intersection(&body_groups[j])
-                .copied()
-                .collect()
-        }
-    };
+    let graph = Graph::new(system);
+    let knowns = Knowns::new(system, table);
     // Many outputs share the groups of a body pair (36 stiffness entries, 6 loads).
     let mut by_pair: std::collections::HashMap<(usize, usize), (Vec<usize>, Vec<usize>)> =
         Default::default();
-    let mut of_pair = |i: usize, j: usize| {
-        by_pair
-            .entry((i, j))
-            .or_insert_with(|| of_groups(&block_groups(i, j)))
-            .clone()
-    };
-
     let mut out = Vec::new();
     for (index, v) in table.iter().enumerate() {
         if v.causality != Causality::Output {
@@ -216,65 +314,29 @@ pub fn dependencies(
             _ => None,
         };
         let (mut inputs, mut parameters) = match pair {
-            Some((row, _)) if row % 6 < 3 && all_given(row / 6, row % 6) => {
+            Some((row, _)) if row % 6 < 3 && graph.all_given(row / 6, row % 6) => {
                 (Vec::new(), Vec::new())
             }
-            Some((row, col)) => of_pair(row / 6, col / 6),
-            None => {
-                let groups: BTreeSet<usize> = match v.binding {
-                    Binding::VesselLoad { node, axis } if given_force[node][axis] => {
-                        BTreeSet::new()
-                    }
-                    Binding::VesselLoad { node, .. } => node_group(node),
-                    Binding::Line {
-                        element,
-                        quantity: LineQuantity::V,
-                    } if alone_at_given_z(system.elements[element].fairlead) => BTreeSet::new(),
-                    Binding::Line { element, .. } | Binding::SolvedLength { element } => {
-                        BTreeSet::from([group[element]])
-                    }
-                    Binding::NodePosition { node, .. } => node_group(node),
-                    Binding::Stiffness { row, .. } if given_force[vessels[row / 3]][row % 3] => {
-                        BTreeSet::new()
-                    }
-                    Binding::Stiffness { row, col } => {
-                        let (a, b) = (vessels[row / 3], vessels[col / 3]);
-                        node_groups[a]
-                            .intersection(&node_groups[b])
-                            .copied()
-                            .collect()
-                    }
-                    Binding::Ok | Binding::Iterations | Binding::Residual => all_groups.clone(),
-                    _ => BTreeSet::new(),
-                };
-                of_groups(&groups)
+            Some((row, col)) => {
+                let (i, j) = (row / 6, col / 6);
+                by_pair
+                    .entry((i, j))
+                    .or_insert_with(|| of_groups(&graph, &knowns, mode, &graph.block_groups(i, j)))
+                    .clone()
             }
+            None => of_groups(&graph, &knowns, mode, &graph.groups_of(v.binding)),
         };
         if matches!(
             v.binding,
             Binding::Ok | Binding::Iterations | Binding::Residual
         ) {
-            // The solve as a whole: every input (also of a vessel node no element touches).
-            inputs.extend(node_inputs.iter().flatten().copied());
-            inputs.extend(pose_inputs.iter().flatten().copied());
+            // The solve as a whole: every input (also of a vessel node no element touches)
+            // and every Real parameter, the guesses of iterated lengths too (the path).
+            inputs.extend(knowns.node_inputs.iter().flatten().copied());
+            inputs.extend(knowns.pose_inputs.iter().flatten().copied());
             inputs.sort_unstable();
             inputs.dedup();
-            // ... and every Real parameter, the guesses of iterated lengths too (the path).
-            parameters = table
-                .iter()
-                .enumerate()
-                .filter(|(_, v)| {
-                    matches!(
-                        v.binding,
-                        Binding::Depth
-                            | Binding::Rho
-                            | Binding::Gravity
-                            | Binding::Length { .. }
-                            | Binding::Reference { .. }
-                    )
-                })
-                .map(|(i, _)| i)
-                .collect();
+            parameters = knowns.real_parameters.clone();
         }
         out.push(OutputDependencies {
             output: index,

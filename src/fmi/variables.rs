@@ -411,16 +411,48 @@ fn variability_of(causality: Causality, kind: VarType, binding: Binding) -> Vari
 }
 
 /// The variable table of `system` built with `options`. Value references are 1, 2, ... in
-/// table order.
+/// table order: the parameters, the inputs, the outputs (vessel loads, line results, solved
+/// Connect positions and lengths, the stiffness, the body loads) and the solver's variables.
 pub fn variables(system: &System, options: &BuildOptions) -> Vec<Variable> {
-    let mut table = Vec::new();
-    let mut push = |name: String,
-                    description: String,
-                    causality: Causality,
-                    unit: &'static str,
-                    start: Option<f64>,
-                    binding: Binding| {
-        let value_reference = table.len() as u32 + 1;
+    let mut table = Table::default();
+    table.parameters(system);
+    match options.input_mode {
+        InputMode::Nodes => table.node_inputs(system),
+        InputMode::Pose => table.pose_inputs(system),
+    }
+    table.vessel_loads(system);
+    table.line_outputs(system);
+    table.solved_positions_and_lengths(system);
+    match options.input_mode {
+        InputMode::Nodes => table.node_stiffness(system),
+        InputMode::Pose => {
+            table.body_stiffness(system);
+            table.body_loads(system);
+        }
+    }
+    table.solver();
+    table.rows
+}
+
+/// The variable table as it is built.
+#[derive(Default)]
+struct Table {
+    rows: Vec<Variable>,
+}
+
+impl Table {
+    /// Adds a variable with the next value reference; its type, variability and bounds follow
+    /// from its binding and causality.
+    fn push(
+        &mut self,
+        name: String,
+        description: String,
+        causality: Causality,
+        unit: &'static str,
+        start: Option<f64>,
+        binding: Binding,
+    ) {
+        let value_reference = self.rows.len() as u32 + 1;
         let kind = match binding {
             Binding::OnFailure | Binding::Iterations => VarType::Integer,
             Binding::Ok => VarType::Boolean,
@@ -431,7 +463,7 @@ pub fn variables(system: &System, options: &BuildOptions) -> Vec<Variable> {
             Binding::OnFailure => (Some(1.0), Some(3.0)),
             _ => (None, None),
         };
-        table.push(Variable {
+        self.rows.push(Variable {
             name,
             value_reference,
             description,
@@ -444,315 +476,355 @@ pub fn variables(system: &System, options: &BuildOptions) -> Vec<Variable> {
             max,
             binding,
         });
-    };
-    let env = system.environment;
-    use Causality::*;
-    push(
-        "env.depth".into(),
-        "Water depth; the seabed is z = -depth".into(),
-        Parameter,
-        "m",
-        Some(env.depth),
-        Binding::Depth,
-    );
-    push(
-        "env.rho".into(),
-        "Water density".into(),
-        Parameter,
-        "kg/m3",
-        Some(env.rho),
-        Binding::Rho,
-    );
-    push(
-        "env.g".into(),
-        "Gravity".into(),
-        Parameter,
-        "m/s2",
-        Some(env.g),
-        Binding::Gravity,
-    );
-    for (i, e) in system.elements.iter().enumerate() {
-        push(
-            format!("line[{}].L", e.id),
-            if e.length_iterated {
-                format!(
-                    "Unstretched length of element {} (initial guess: it is solved for)",
-                    e.id
-                )
-            } else {
-                format!("Unstretched length of element {}", e.id)
-            },
+    }
+
+    /// The environment and the unstretched lengths.
+    fn parameters(&mut self, system: &System) {
+        let env = system.environment;
+        use Causality::*;
+        self.push(
+            "env.depth".into(),
+            "Water depth; the seabed is z = -depth".into(),
             Parameter,
             "m",
-            Some(e.properties.L),
-            Binding::Length { element: i },
+            Some(env.depth),
+            Binding::Depth,
         );
-    }
-    let vessels = system.vessel_nodes();
-    match options.input_mode {
-        InputMode::Nodes => {
-            for &v in &vessels {
-                let id = system.nodes[v].id;
-                for (axis, a) in AXES.iter().enumerate() {
-                    push(
-                        format!("vessel[{id}].{a}"),
-                        format!("Position of vessel node {id}, {a} (global)"),
-                        Input,
-                        "m",
-                        Some(system.nodes[v].position[axis]),
-                        Binding::VesselPosition { node: v, axis },
-                    );
-                }
-            }
-        }
-        InputMode::Pose => {
-            let one = system.bodies.len() == 1;
-            for (b, body) in system.bodies.iter().enumerate() {
-                let (prefix, label) = (body_prefix(system, b), body_label(system, b));
-                for (axis, a) in AXES.iter().enumerate() {
-                    push(
-                        format!("{prefix}.reference.{a}"),
-                        if one {
-                            format!(
-                                "Reference point of the pose inputs at zero pose, {a}; moments \
-                                 and rotations are about it"
-                            )
-                        } else {
-                            format!(
-                                "Reference point of {label}'s pose inputs at zero pose, {a}; its \
-                                 moments and rotations are about it"
-                            )
-                        },
-                        Parameter,
-                        "m",
-                        Some(body.reference[axis]),
-                        Binding::Reference { axis: 3 * b + axis },
-                    );
-                }
-            }
-            for b in 0..system.bodies.len() {
-                let (prefix, label) = (body_prefix(system, b), body_label(system, b));
-                for (dof, d) in POSE.iter().enumerate() {
-                    push(
-                        format!("{prefix}.{d}"),
-                        if one && dof < 3 {
-                            format!("Platform displacement {d} of the reference point")
-                        } else if one {
-                            format!(
-                                "Platform rotation {d} (R = Rz(yaw) Ry(pitch) Rx(roll), about the \
-                                 reference point)"
-                            )
-                        } else if dof < 3 {
-                            format!("Displacement {d} of {label}'s reference point")
-                        } else {
-                            format!(
-                                "Rotation {d} of {label} (R = Rz(yaw) Ry(pitch) Rx(roll), about \
-                                 its reference point)"
-                            )
-                        },
-                        Input,
-                        if dof < 3 { "m" } else { "rad" },
-                        Some(0.0),
-                        Binding::Pose { dof: 6 * b + dof },
-                    );
-                }
-            }
-        }
-    }
-    for &v in &vessels {
-        let id = system.nodes[v].id;
-        for (axis, a) in ["Fx", "Fy", "Fz"].iter().enumerate() {
-            push(
-                format!("vessel[{id}].{a}"),
-                format!("Mooring load on the vessel at node {id}, {a} (the line forces there)"),
-                Output,
-                "N",
-                None,
-                Binding::VesselLoad { node: v, axis },
-            );
-        }
-    }
-    for (i, e) in system.elements.iter().enumerate() {
-        for (quantity, name, description, unit) in [
-            (
-                LineQuantity::FairleadTension,
-                "T_fair",
-                "fairlead tension",
-                "N",
-            ),
-            (LineQuantity::AnchorTension, "T_anch", "anchor tension", "N"),
-            (LineQuantity::H, "H", "horizontal fairlead force", "N"),
-            (LineQuantity::V, "V", "vertical fairlead force (down)", "N"),
-            (
-                LineQuantity::LayLength,
-                "L_B",
-                "unstretched length on the seabed",
-                "m",
-            ),
-        ] {
-            push(
-                format!("line[{}].{name}", e.id),
-                format!("Element {}: {description}", e.id),
-                Output,
-                unit,
-                None,
-                Binding::Line {
-                    element: i,
-                    quantity,
+        self.push(
+            "env.rho".into(),
+            "Water density".into(),
+            Parameter,
+            "kg/m3",
+            Some(env.rho),
+            Binding::Rho,
+        );
+        self.push(
+            "env.g".into(),
+            "Gravity".into(),
+            Parameter,
+            "m/s2",
+            Some(env.g),
+            Binding::Gravity,
+        );
+        for (i, e) in system.elements.iter().enumerate() {
+            self.push(
+                format!("line[{}].L", e.id),
+                if e.length_iterated {
+                    format!(
+                        "Unstretched length of element {} (initial guess: it is solved for)",
+                        e.id
+                    )
+                } else {
+                    format!("Unstretched length of element {}", e.id)
                 },
+                Parameter,
+                "m",
+                Some(e.properties.L),
+                Binding::Length { element: i },
             );
         }
     }
-    for (n, node) in system.nodes.iter().enumerate() {
-        if node.kind == NodeKind::Connect {
+
+    /// x, y, z of every Vessel node.
+    fn node_inputs(&mut self, system: &System) {
+        let vessels = system.vessel_nodes();
+        use Causality::*;
+        for &v in &vessels {
+            let id = system.nodes[v].id;
             for (axis, a) in AXES.iter().enumerate() {
-                push(
-                    format!("node[{}].{a}", node.id),
-                    format!("Solved position of connect node {}, {a}", node.id),
-                    Output,
+                self.push(
+                    format!("vessel[{id}].{a}"),
+                    format!("Position of vessel node {id}, {a} (global)"),
+                    Input,
                     "m",
-                    None,
-                    Binding::NodePosition { node: n, axis },
+                    Some(system.nodes[v].position[axis]),
+                    Binding::VesselPosition { node: v, axis },
                 );
             }
         }
     }
-    for (i, e) in system.elements.iter().enumerate() {
-        if e.length_iterated {
-            push(
-                format!("line[{}].L_solved", e.id),
-                format!("Solved unstretched length of element {}", e.id),
-                Output,
-                "m",
-                None,
-                Binding::SolvedLength { element: i },
-            );
+
+    /// Each body's reference point (parameters), then each body's pose.
+    fn pose_inputs(&mut self, system: &System) {
+        use Causality::*;
+        let one = system.bodies.len() == 1;
+        for (b, body) in system.bodies.iter().enumerate() {
+            let (prefix, label) = (body_prefix(system, b), body_label(system, b));
+            for (axis, a) in AXES.iter().enumerate() {
+                self.push(
+                    format!("{prefix}.reference.{a}"),
+                    if one {
+                        format!(
+                            "Reference point of the pose inputs at zero pose, {a}; moments \
+                             and rotations are about it"
+                        )
+                    } else {
+                        format!(
+                            "Reference point of {label}'s pose inputs at zero pose, {a}; its \
+                             moments and rotations are about it"
+                        )
+                    },
+                    Parameter,
+                    "m",
+                    Some(body.reference[axis]),
+                    Binding::Reference { axis: 3 * b + axis },
+                );
+            }
+        }
+        for b in 0..system.bodies.len() {
+            let (prefix, label) = (body_prefix(system, b), body_label(system, b));
+            for (dof, d) in POSE.iter().enumerate() {
+                self.push(
+                    format!("{prefix}.{d}"),
+                    if one && dof < 3 {
+                        format!("Platform displacement {d} of the reference point")
+                    } else if one {
+                        format!(
+                            "Platform rotation {d} (R = Rz(yaw) Ry(pitch) Rx(roll), about the \
+                             reference point)"
+                        )
+                    } else if dof < 3 {
+                        format!("Displacement {d} of {label}'s reference point")
+                    } else {
+                        format!(
+                            "Rotation {d} of {label} (R = Rz(yaw) Ry(pitch) Rx(roll), about \
+                             its reference point)"
+                        )
+                    },
+                    Input,
+                    if dof < 3 { "m" } else { "rad" },
+                    Some(0.0),
+                    Binding::Pose { dof: 6 * b + dof },
+                );
+            }
         }
     }
-    match options.input_mode {
-        InputMode::Nodes => {
-            let size = 3 * vessels.len();
-            for row in 0..size {
-                for col in 0..size {
-                    push(
-                        format!("K[{},{}]", row + 1, col + 1),
-                        format!(
-                            "Stiffness K_nodes[{},{}] = -dF/dx of the vessel node loads",
-                            row + 1,
-                            col + 1
-                        ),
+
+    /// The load on the vessel at each Vessel node.
+    fn vessel_loads(&mut self, system: &System) {
+        let vessels = system.vessel_nodes();
+        use Causality::*;
+        for &v in &vessels {
+            let id = system.nodes[v].id;
+            for (axis, a) in ["Fx", "Fy", "Fz"].iter().enumerate() {
+                self.push(
+                    format!("vessel[{id}].{a}"),
+                    format!("Mooring load on the vessel at node {id}, {a} (the line forces there)"),
+                    Output,
+                    "N",
+                    None,
+                    Binding::VesselLoad { node: v, axis },
+                );
+            }
+        }
+    }
+
+    /// Each element's results.
+    fn line_outputs(&mut self, system: &System) {
+        use Causality::*;
+        for (i, e) in system.elements.iter().enumerate() {
+            for (quantity, name, description, unit) in [
+                (
+                    LineQuantity::FairleadTension,
+                    "T_fair",
+                    "fairlead tension",
+                    "N",
+                ),
+                (LineQuantity::AnchorTension, "T_anch", "anchor tension", "N"),
+                (LineQuantity::H, "H", "horizontal fairlead force", "N"),
+                (LineQuantity::V, "V", "vertical fairlead force (down)", "N"),
+                (
+                    LineQuantity::LayLength,
+                    "L_B",
+                    "unstretched length on the seabed",
+                    "m",
+                ),
+            ] {
+                self.push(
+                    format!("line[{}].{name}", e.id),
+                    format!("Element {}: {description}", e.id),
+                    Output,
+                    unit,
+                    None,
+                    Binding::Line {
+                        element: i,
+                        quantity,
+                    },
+                );
+            }
+        }
+    }
+
+    /// The solved positions of the Connect nodes and the solved iterated lengths.
+    fn solved_positions_and_lengths(&mut self, system: &System) {
+        use Causality::*;
+        for (n, node) in system.nodes.iter().enumerate() {
+            if node.kind == NodeKind::Connect {
+                for (axis, a) in AXES.iter().enumerate() {
+                    self.push(
+                        format!("node[{}].{a}", node.id),
+                        format!("Solved position of connect node {}, {a}", node.id),
                         Output,
-                        "N/m",
+                        "m",
                         None,
-                        Binding::Stiffness { row, col },
+                        Binding::NodePosition { node: n, axis },
                     );
                 }
             }
         }
-        InputMode::Pose => {
-            // The entries of the non-zero 6x6 blocks only, row by row of the 6M x 6M matrix.
-            let coupled = crate::body::coupling(system);
-            let one = system.bodies.len() == 1;
-            for (i, columns) in coupled.iter().enumerate() {
-                for (r, load) in LOADS.iter().enumerate() {
-                    let row = 6 * i + r;
-                    for &j in columns {
-                        for (c, small) in SMALL.iter().enumerate() {
-                            let col = 6 * j + c;
-                            let description = if one {
-                                format!(
-                                    "Body stiffness K_body[{},{}] = -d(load)/d(x, y, z, small \
-                                     rotations about the global axes at the current pose; not \
-                                     the Euler-angle inputs), moments about the displaced \
-                                     reference point",
-                                    row + 1,
-                                    col + 1
-                                )
-                            } else {
-                                format!(
-                                    "Coupled body stiffness: -d({} of body {})/d({} of body {}) \
-                                     (small rotations about the global axes; moments about the \
-                                     displaced reference point)",
-                                    load, system.bodies[i].id, small, system.bodies[j].id
-                                )
-                            };
-                            push(
-                                format!("K[{},{}]", row + 1, col + 1),
-                                description,
-                                Output,
-                                body_stiffness_unit(r, c),
-                                None,
-                                Binding::Stiffness { row, col },
-                            );
-                        }
-                    }
-                }
+        for (i, e) in system.elements.iter().enumerate() {
+            if e.length_iterated {
+                self.push(
+                    format!("line[{}].L_solved", e.id),
+                    format!("Solved unstretched length of element {}", e.id),
+                    Output,
+                    "m",
+                    None,
+                    Binding::SolvedLength { element: i },
+                );
             }
-            for b in 0..system.bodies.len() {
-                let (prefix, label) = (body_prefix(system, b), body_label(system, b));
-                for (dof, d) in LOADS.iter().enumerate() {
-                    push(
-                        format!("{prefix}.{d}"),
-                        if one {
+        }
+    }
+
+    /// K_nodes, every entry.
+    fn node_stiffness(&mut self, system: &System) {
+        let vessels = system.vessel_nodes();
+        use Causality::*;
+        let size = 3 * vessels.len();
+        for row in 0..size {
+            for col in 0..size {
+                self.push(
+                    format!("K[{},{}]", row + 1, col + 1),
+                    format!(
+                        "Stiffness K_nodes[{},{}] = -dF/dx of the vessel node loads",
+                        row + 1,
+                        col + 1
+                    ),
+                    Output,
+                    "N/m",
+                    None,
+                    Binding::Stiffness { row, col },
+                );
+            }
+        }
+    }
+
+    /// The coupled body stiffness: the entries of its non-zero 6x6 blocks.
+    fn body_stiffness(&mut self, system: &System) {
+        use Causality::*;
+        // The entries of the non-zero 6x6 blocks only, row by row of the 6M x 6M matrix.
+        let coupled = crate::body::coupling(system);
+        let one = system.bodies.len() == 1;
+        for (i, columns) in coupled.iter().enumerate() {
+            for (r, load) in LOADS.iter().enumerate() {
+                let row = 6 * i + r;
+                for &j in columns {
+                    for (c, small) in SMALL.iter().enumerate() {
+                        let col = 6 * j + c;
+                        let description = if one {
                             format!(
-                                "Mooring load on the platform, {d}, moments about the displaced \
-                                 reference point"
+                                "Body stiffness K_body[{},{}] = -d(load)/d(x, y, z, small \
+                                 rotations about the global axes at the current pose; not \
+                                 the Euler-angle inputs), moments about the displaced \
+                                 reference point",
+                                row + 1,
+                                col + 1
                             )
                         } else {
                             format!(
-                                "Mooring load on {label}, {d}, moments about its displaced \
-                                 reference point"
+                                "Coupled body stiffness: -d({} of body {})/d({} of body {}) \
+                                 (small rotations about the global axes; moments about the \
+                                 displaced reference point)",
+                                load, system.bodies[i].id, small, system.bodies[j].id
                             )
-                        },
-                        Output,
-                        if dof < 3 { "N" } else { "N.m" },
-                        None,
-                        Binding::BodyLoad { dof: 6 * b + dof },
-                    );
+                        };
+                        self.push(
+                            format!("K[{},{}]", row + 1, col + 1),
+                            description,
+                            Output,
+                            body_stiffness_unit(r, c),
+                            None,
+                            Binding::Stiffness { row, col },
+                        );
+                    }
                 }
             }
         }
     }
-    // The solver's variables: an Integer parameter, then the discrete outputs.
-    push(
-        "solver.on_failure".into(),
-        "What a pose that cannot be solved does: 1 = stop (fmi2DoStep returns fmi2Discard and \
-         asks the master to stop), 2 = hold (fmi2DoStep returns fmi2Warning, the outputs keep \
-         the last good solution and solver.ok is false), 3 = hold quietly (as hold, but \
-         fmi2DoStep returns fmi2OK: solver.ok is the only signal)"
-            .into(),
-        Parameter,
-        "",
-        Some(OnFailure::Stop as i32 as f64),
-        Binding::OnFailure,
-    );
-    push(
-        "solver.ok".into(),
-        "The outputs are the solution at the current inputs (false: they are the last good \
-         solution's, because the current inputs could not be solved)"
-            .into(),
-        Output,
-        "",
-        None,
-        Binding::Ok,
-    );
-    push(
-        "solver.iterations".into(),
-        "Outer Newton iterations of the last good solve".into(),
-        Output,
-        "",
-        None,
-        Binding::Iterations,
-    );
-    push(
-        "solver.residual".into(),
-        "Largest node force residual of the last good solve, relative to the force scale".into(),
-        Output,
-        "",
-        None,
-        Binding::Residual,
-    );
-    table
+
+    /// Each body's load.
+    fn body_loads(&mut self, system: &System) {
+        use Causality::*;
+        let one = system.bodies.len() == 1;
+        for b in 0..system.bodies.len() {
+            let (prefix, label) = (body_prefix(system, b), body_label(system, b));
+            for (dof, d) in LOADS.iter().enumerate() {
+                self.push(
+                    format!("{prefix}.{d}"),
+                    if one {
+                        format!(
+                            "Mooring load on the platform, {d}, moments about the displaced \
+                             reference point"
+                        )
+                    } else {
+                        format!(
+                            "Mooring load on {label}, {d}, moments about its displaced \
+                             reference point"
+                        )
+                    },
+                    Output,
+                    if dof < 3 { "N" } else { "N.m" },
+                    None,
+                    Binding::BodyLoad { dof: 6 * b + dof },
+                );
+            }
+        }
+    }
+
+    /// The solver's variables: an Integer parameter, then the discrete outputs.
+    fn solver(&mut self) {
+        use Causality::*;
+        // The solver's variables: an Integer parameter, then the discrete outputs.
+        self.push(
+            "solver.on_failure".into(),
+            "What a pose that cannot be solved does: 1 = stop (fmi2DoStep returns fmi2Discard and \
+             asks the master to stop), 2 = hold (fmi2DoStep returns fmi2Warning, the outputs keep \
+             the last good solution and solver.ok is false), 3 = hold quietly (as hold, but \
+             fmi2DoStep returns fmi2OK: solver.ok is the only signal)"
+                .into(),
+            Parameter,
+            "",
+            Some(OnFailure::Stop as i32 as f64),
+            Binding::OnFailure,
+        );
+        self.push(
+            "solver.ok".into(),
+            "The outputs are the solution at the current inputs (false: they are the last good \
+             solution's, because the current inputs could not be solved)"
+                .into(),
+            Output,
+            "",
+            None,
+            Binding::Ok,
+        );
+        self.push(
+            "solver.iterations".into(),
+            "Outer Newton iterations of the last good solve".into(),
+            Output,
+            "",
+            None,
+            Binding::Iterations,
+        );
+        self.push(
+            "solver.residual".into(),
+            "Largest node force residual of the last good solve, relative to the force scale"
+                .into(),
+            Output,
+            "",
+            None,
+            Binding::Residual,
+        );
+    }
 }
 
 /// A GUID that hashes the deck text, the build options and the variable table (FNV-1a, 128
