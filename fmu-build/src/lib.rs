@@ -11,32 +11,26 @@ use std::path::{Path, PathBuf};
 use model_description as md;
 use msqs::fmi::instance::build_system;
 use msqs::fmi::structure;
-use msqs::fmi::variables::{self, Binding, BuildOptions, Causality, InputMode, VarType, UNITS};
+use msqs::fmi::variables::{self, BuildOptions, Causality, InputMode, VarType, Variability, UNITS};
 
-/// One row of the variable table as a ScalarVariable.
+/// One row of the variable table as a ScalarVariable: causality, variability, start and bounds
+/// as the table has them (the runtime checks the same values).
 fn scalar_variable(v: &variables::Variable) -> md::ScalarVariable {
-    let (causality, variability, initial) = match (v.causality, v.binding) {
-        // What a failed step returns may change between steps.
-        (Causality::Parameter, Binding::OnFailure) => (
-            md::Causality::Parameter,
-            md::Variability::Tunable,
-            Some(md::Initial::Exact),
-        ),
-        (Causality::Parameter, _) => (
-            md::Causality::Parameter,
-            md::Variability::Fixed,
-            Some(md::Initial::Exact),
-        ),
-        (Causality::Input, _) => (md::Causality::Input, md::Variability::Continuous, None),
-        (Causality::Output, _) => (
-            md::Causality::Output,
-            if v.is_continuous_output() {
-                md::Variability::Continuous
-            } else {
-                md::Variability::Discrete
-            },
-            Some(md::Initial::Calculated),
-        ),
+    let causality = match v.causality {
+        Causality::Parameter => md::Causality::Parameter,
+        Causality::Input => md::Causality::Input,
+        Causality::Output => md::Causality::Output,
+    };
+    let variability = match v.variability {
+        Variability::Fixed => md::Variability::Fixed,
+        Variability::Tunable => md::Variability::Tunable,
+        Variability::Discrete => md::Variability::Discrete,
+        Variability::Continuous => md::Variability::Continuous,
+    };
+    let initial = match v.causality {
+        Causality::Parameter => Some(md::Initial::Exact),
+        Causality::Input => None,
+        Causality::Output => Some(md::Initial::Calculated),
     };
     let kind = match v.kind {
         VarType::Real => md::VariableKind::Real {
@@ -46,8 +40,8 @@ fn scalar_variable(v: &variables::Variable) -> md::ScalarVariable {
         },
         VarType::Integer => md::VariableKind::Integer {
             start: v.start.map(|x| x as i32),
-            min: (v.binding == Binding::OnFailure).then_some(1),
-            max: (v.binding == Binding::OnFailure).then_some(2),
+            min: v.min.map(|x| x as i32),
+            max: v.max.map(|x| x as i32),
         },
         VarType::Boolean => md::VariableKind::Boolean {
             start: v.start.map(|x| x != 0.0),

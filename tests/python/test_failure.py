@@ -1,10 +1,11 @@
 """What the FMU does with a pose it cannot solve, seen from fmpy: `solver.on_failure` = 1 (stop,
-the default) or 2 (hold), through fmpy.simulate_fmu and through FMU2Slave's single calls.
+the default), 2 (hold) or 3 (hold quietly), through fmpy.simulate_fmu and through FMU2Slave's
+single calls.
 
 The unsolvable pose: OC3 Hywind (320 m of water) with `platform.z = -400`, the fairleads
 below the seabed the anchors lie on. The run is a surge ramp, `platform.x` 0 -> 10 m over
-10 s, communication step 0.5 s, with `platform.z = -400` from t = 5 s (for hold: back to 0
-from t = 7 s). fmpy applies the inputs at the start of each communication step (at a time
+10 s, communication step 0.5 s, with `platform.z = -400` from t = 5 s (for hold and hold
+quietly: back to 0 from t = 7 s). fmpy applies the inputs at the start of each communication step (at a time
 given twice in the table, the later row) and records the outputs after it: the row at t holds
 the outputs of the inputs applied at t - 0.5 s (and the inputs themselves as they were then).
 
@@ -26,6 +27,7 @@ from fmpy.fmi2 import (
     fmi2LastSuccessfulTime,
     fmi2OK,
     fmi2Terminated,
+    fmi2True,
     fmi2Warning,
 )
 
@@ -34,7 +36,7 @@ from test_fmu import (  # noqa: F401 (models, unzipped: fixtures)
 )
 
 CASE = ("oc3", "pose")
-STOP, HOLD = 1, 2
+STOP, HOLD, QUIET = 1, 2, 3
 DT = 0.5  # s, the communication step
 T_FAIL = 5.0  # s, platform.z = -400 from here
 T_BACK = 7.0  # s, and back to 0 from here (hold only)
@@ -54,9 +56,9 @@ def signals(mode):
     """The input table: the surge ramp, with platform.z = -400 from T_FAIL (and 0 again from
     T_BACK for hold). A time given twice is a step in the input."""
     rows = [(0.0, 0.0, 0.0), (T_FAIL, T_FAIL, 0.0), (T_FAIL, T_FAIL, Z_BAD)]
-    if mode == HOLD:
+    if mode in (HOLD, QUIET):
         rows += [(T_BACK, T_BACK, Z_BAD), (T_BACK, T_BACK, 0.0)]
-    rows += [(10.0, 10.0, 0.0 if mode == HOLD else Z_BAD)]
+    rows += [(10.0, 10.0, 0.0 if mode in (HOLD, QUIET) else Z_BAD)]
     dtype = [("time", np.float64), ("platform.x", np.float64), ("platform.z", np.float64)]
     return np.array(rows, dtype=dtype)
 
@@ -182,6 +184,28 @@ def test_hold_runs_to_the_end(oc3_path, models, solve, tmp_path):
     assert info["elapsed"] < 10.0, info["elapsed"]
 
 
+def test_hold_quietly_runs_to_the_end_with_fmi2ok(oc3_path, tmp_path):
+    """on_failure = 3 (hold quietly): every step is fmi2OK, so a master that stops at a warning
+    (fmusim, OMSimulator) runs on; the rows are hold's bit for bit, solver.ok false on the rows
+    of the failed steps (5.5 .. 7 s); the reasons reach the logger with status fmi2OK and
+    category logStatusWarning, one per failed step; nothing is logged with a status above OK."""
+    quiet, _, info = run_simulate_fmu(oc3_path, QUIET, tmp_path)
+    held, _, _ = run_simulate_fmu(oc3_path, HOLD, tmp_path)
+    times = list(quiet["time"])
+    assert times == [DT * k for k in range(21)], times
+    bad = solved_rows(quiet, T_FAIL + DT, T_BACK)
+    assert [bool(ok) for ok in quiet["solver.ok"]] == [j not in bad for j in range(len(times))]
+    for name in OUTPUTS:
+        assert np.array_equal(quiet[name], held[name]), name
+    assert not [r for r in info["messages"] if r[0] != fmi2OK], info["messages"]
+    warnings = [m for s, c, m in info["messages"] if c == "logStatusWarning"]
+    assert len(warnings) == 4, info["messages"]
+    for t, m in zip((5.0, 5.5, 6.0, 6.5), warnings):
+        assert m.startswith("fmi2DoStep: ") and f"step from t = {t:g} s" in m, m
+        assert "solver.on_failure = 3 (hold quietly)" in m and "solver.ok is false" in m, m
+    assert info["elapsed"] < 10.0, info["elapsed"]
+
+
 # ---- single calls through FMU2Slave ----------------------------------------------------------
 
 
@@ -240,6 +264,18 @@ def test_stop_status_calls(oc3):
     assert integers(s, ["solver.iterations"]) == good_iterations
     assert list(s.get(["platform.x", "platform.z"])) == [3.0, Z_BAD]  # the inputs were taken
     assert not s.log.records, s.log.records  # reads after the reported failure: silent
+
+    # the instance is in StepFailed: another fmi2DoStep (from the failed step's start or its
+    # end) and new inputs are fmi2Error, naming the failed step, and change nothing
+    for t in (s.time, s.time + DT):
+        assert call(s.fmu.fmi2DoStep, s.fmu.component, t, DT, fmi2True) == fmi2Error
+        status, category, message = s.log.records[-1]
+        assert (status, category) == (fmi2Error, "logStatusError")
+        assert "fmi2DoStep is not allowed in the step failed state" in message, message
+        assert "the step from t = 1 s failed" in message, message
+    assert s.fmu.getRealStatus(fmi2LastSuccessfulTime) == 2 * DT
+    assert s.fmu.getBooleanStatus(fmi2Terminated) is True
+    s.log.clear()
 
     # what fmpy does next: fmi2Terminate, and the outputs stay readable
     assert call(s.fmu.fmi2Terminate, s.fmu.component) == fmi2OK
@@ -346,6 +382,75 @@ def test_read_of_the_failed_solve_warns_for_boolean_and_integer_too(models, unzi
             assert booleans(s, ["solver.ok"]) == [False]
         finally:
             s.free()
+
+
+def test_stop_refuses_steps_until_a_restore(oc3):
+    """After the Discard of stop, fmi2SetFMUstate of a state saved before the failed step leaves
+    StepFailed: fmi2Terminated false, the last successful time the state's, and the run goes on
+    from there; fmi2Reset does too (back to instantiated)."""
+    s = oc3
+    s.initialize()
+    s.set_inputs(pose(1.0))
+    assert s.step(DT) == fmi2OK
+    saved = s.fmu.getFMUstate()
+    s.set_inputs(pose(2.0, Z_BAD))
+    assert s.step(DT) == fmi2Discard
+    assert call(s.fmu.fmi2DoStep, s.fmu.component, DT, DT, fmi2True) == fmi2Error
+    s.fmu.setFMUstate(saved)
+    assert s.fmu.getBooleanStatus(fmi2Terminated) is False
+    assert s.fmu.getRealStatus(fmi2LastSuccessfulTime) == DT
+    s.set_inputs(pose(2.0))
+    assert s.step(DT) == fmi2OK
+    assert booleans(s, ["solver.ok"]) == [True]
+    s.set_inputs(pose(3.0, Z_BAD))
+    assert s.step(DT) == fmi2Discard
+    s.fmu.reset()
+    s.time = 0.0
+    s.initialize()
+    assert s.step(DT) == fmi2OK
+    s.fmu.freeFMUstate(saved)
+
+
+def test_a_backwards_communication_point_is_an_error(oc3):
+    """fmi2DoStep from a time that is not the end of the previous step (here: the previous
+    step's start, and a gap) is fmi2Error, logged, and changes nothing; within a relative 1e-9
+    of it is accepted."""
+    s = oc3
+    s.initialize()
+    assert s.step(DT) == fmi2OK
+    assert s.step(DT) == fmi2OK
+    s.log.clear()
+    for t in (DT, 3 * DT, 2 * DT - 1e-6):
+        assert call(s.fmu.fmi2DoStep, s.fmu.component, t, DT, fmi2True) == fmi2Error, t
+        status, _, message = s.log.records[-1]
+        assert status == fmi2Error and "is not the end of the previous step, 1 s" in message
+    assert s.fmu.getRealStatus(fmi2LastSuccessfulTime) == 2 * DT
+    assert call(s.fmu.fmi2DoStep, s.fmu.component, 2 * DT * (1 + 1e-12), DT, fmi2True) == fmi2OK
+
+
+def test_hold_quietly_single_calls(oc3):
+    """Hold quietly: a failed step and a read that makes a failed solve are fmi2OK, each logged
+    once with status fmi2OK and category logStatusWarning; solver.ok false."""
+    s = oc3
+    s.initialize()
+    s.fmu.setInteger(s.vrs(["solver.on_failure"]), [QUIET])
+    s.set_inputs(pose(2.0))
+    assert s.step(DT) == fmi2OK
+    good = s.outputs()
+    s.log.clear()
+    s.set_inputs(pose(2.0, Z_BAD))
+    assert s.step(DT) == fmi2OK
+    assert [(r[0], r[1]) for r in s.log.records] == [(fmi2OK, "logStatusWarning")], s.log.records
+    assert "solver.on_failure = 3 (hold quietly)" in s.log.records[0][2]
+    assert booleans(s, ["solver.ok"]) == [False]
+    assert np.array_equal(s.outputs(), good)
+    s.log.clear()
+    s.set_inputs(pose(2.0, Z_BAD - 50.0))
+    status, values = get_real_raw(s, s.model.outputs)
+    assert status == fmi2OK and np.array_equal(values, good)
+    assert [(r[0], r[1]) for r in s.log.records] == [(fmi2OK, "logStatusWarning")], s.log.records
+    assert s.log.records[0][2].startswith("fmi2GetReal: the mooring could not be solved")
+    assert booleans(s, ["solver.ok"]) == [False]
 
 
 # ---- a freed instance, in a subprocess -------------------------------------------------------

@@ -725,6 +725,7 @@ def test_unsolvable_pose_is_discarded(oc3, models, solve):
     s.set_inputs(model.input_values(good))
     assert s.step() == fmi2OK
     last_good = s.outputs()
+    before_failure = s.fmu.getFMUstate()
     s.log.clear()
 
     s.set_inputs(model.input_values((0.0, 0.0, -300.0, 0.0, 0.0, 0.0)))
@@ -747,7 +748,11 @@ def test_unsolvable_pose_is_discarded(oc3, models, solve):
     assert list(s.get(["platform.z"])) == [-300.0]  # the input itself was taken
     assert len(s.log.records) == 1, s.log.records  # the reads logged nothing
 
-    # a good pose again: OK, fmi2Terminated cleared, and the outputs of a solve there
+    # the step failed: fmi2DoStep is refused until a restore; then a good pose again: OK,
+    # fmi2Terminated cleared, and the outputs of a solve there
+    assert s.step() == fmi2Error
+    s.fmu.setFMUstate(before_failure)
+    s.fmu.freeFMUstate(before_failure)
     back = (12.0, -3.0, 0.5, 0.0, 0.0, 5.0)
     s.set_inputs(model.input_values(back))
     assert s.step() == fmi2OK
