@@ -2,7 +2,7 @@
 # 1. Makes .venv (git-ignored) with the Python requirements of tests/python (fmpy, numpy, pytest,
 #    matplotlib), tests/other_masters (libcosimpy, fmutool), examples/requirements.txt (the
 #    examples' packages) and the build
-#    (scripts/requirements-build.txt: libclang, ziglang, cargo-zigbuild) if it is missing or the
+#    (scripts/requirements-build.txt: libclang, ziglang, cargo-zigbuild, maturin, auditwheel) if it is missing or the
 #    requirements changed since it was made; sets PY to its python.
 # 2. If the machine has no libclang of its own, points bindgen (fmi-sys's build script) at the
 #    libclang.so of .venv's libclang wheel, with the C compiler's headers (the wheel has none of

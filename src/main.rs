@@ -40,6 +40,10 @@ enum Command {
     /// shared lines (optionally with midspan buoys) or shared anchors between neighbours, each
     /// sized to the horizontal tension at rest of the lines it replaces; prints what it made.
     Farm(cli::farm::FarmArgs),
+    /// Write an FMI 2.0 co-simulation FMU of a deck (the paper's format or MAP++'s) with the
+    /// FMU library this program carries: no compiler needed. Prints the deck's warnings, the
+    /// FMU's variables, the glibc its library needs and where it wrote it.
+    Fmu(cli::fmu::FmuArgs),
 }
 
 fn main() -> ExitCode {
@@ -51,6 +55,7 @@ fn main() -> ExitCode {
         Command::Stress(args) => cli::stress::run(&args),
         Command::Bench(args) => cli::bench::run(&args),
         Command::Farm(args) => cli::farm::run(&args),
+        Command::Fmu(args) => cli::fmu::run(&args),
     };
     match result {
         Ok(code) => code,

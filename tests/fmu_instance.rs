@@ -89,6 +89,7 @@ fn instance_of(case: &Case, text: &str) -> (Instance, Vec<Variable>, Log) {
         rho: None,
         g: case.g,
         deck_file: case.deck.to_string(),
+        library: String::new(),
     };
     let dir = std::env::temp_dir().join(format!(
         "msqs-fmu-instance-{}-{}",
@@ -408,6 +409,7 @@ fn check_structure(case: &Case, environment_step: f64) {
             rho: None,
             g: case.g,
             deck_file: case.deck.to_string(),
+            library: String::new(),
         };
         let system = build_system(&deck, &options).unwrap();
         let deps = structure::dependencies(&system, case.mode, &table);
@@ -675,6 +677,7 @@ fn a_deck_that_is_not_utf8_is_located_at_instantiation() {
         rho: None,
         g: case.g,
         deck_file: case.deck.to_string(),
+        library: String::new(),
     };
     let mut bytes = deck_text(case.deck).into_bytes();
     // A Latin-1 degree sign (0xb0) after "ok, " on a new second line: line 2, column 5.
@@ -791,6 +794,7 @@ fn several_bodies_model_structure_is_exact() {
         rho: None,
         g: None,
         deck_file: THREE_BODIES.deck.to_string(),
+        library: String::new(),
     };
     let system = build_system(&deck, &options).unwrap();
     let deps = structure::dependencies(&system, InputMode::Pose, &table);

@@ -5,6 +5,7 @@ mod contact;
 mod element_properties;
 mod element_reference;
 mod farm;
+mod fmu_cli;
 mod fmu_instance;
 mod fuzz_corpus;
 mod stiffness;

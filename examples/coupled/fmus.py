@@ -1,6 +1,6 @@
 """The two FMUs of the example, built into target/coupled/ when missing or older than their
 sources:
-- the msqs mooring FMU, `cargo run -q --release -p fmu-build -- DECK --inputs pose --depth D
+- the msqs mooring FMU, `cargo run -q --release --bin msqs -- fmu DECK --inputs pose --depth D
   --g 9.80665 -o target/coupled/NAME.fmu` (README "Using the FMU from fmpy");
 - the platform FMU, `pythonfmu build -f OC3HywindPlatform.py platform_model.py` (PythonFMU).
 """
@@ -36,7 +36,7 @@ def mooring_fmu(deck="oc3", quiet=True):
     sources = [path] + list((REPO / "src").rglob("*.rs")) + list((REPO / "fmu-build" / "src").rglob("*.rs"))
     if _stale(output, sources):
         TARGET.mkdir(parents=True, exist_ok=True)
-        command = ["cargo", "run", "-q", "--release", "-p", "fmu-build", "--", str(path),
+        command = ["cargo", "run", "-q", "--release", "--bin", "msqs", "--", "fmu", str(path),
                    "--inputs", "pose", "--depth", repr(depth), "--g", "9.80665", "-o", str(output)]
         # scripts/venv.sh first: it points bindgen (fmi-sys's build) at a libclang if needed.
         shell = "source scripts/venv.sh >/dev/null && " + " ".join(f"'{c}'" for c in command)

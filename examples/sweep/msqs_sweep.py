@@ -130,12 +130,12 @@ class FmuInfo:
 
 def build_fmu(out, deck=OC3_DECK, options=OC3_OPTIONS, inputs="pose", quiet=False):
     """Builds ``out`` from ``deck`` with the packager, as README says:
-    ``cargo run -q --release -p fmu-build -- DECK --inputs pose OPTIONS -o OUT``. cargo rebuilds
+    ``cargo run -q --release --bin msqs -- fmu DECK --inputs pose OPTIONS -o OUT``. cargo rebuilds
     the library only if its sources changed; the packaging itself takes a second."""
     cargo = shutil.which("cargo") or "cargo"
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
-    args = [cargo, "run", "-q", "--release", "-p", "fmu-build", "--", str(deck),
+    args = [cargo, "run", "-q", "--release", "--bin", "msqs", "--", "fmu", str(deck),
             "--inputs", inputs, *options, "-o", str(out)]
     if not quiet:
         print(f"building {out} ({shlex.join(args[1:])})", file=sys.stderr)

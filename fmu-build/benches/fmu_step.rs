@@ -2,7 +2,7 @@
 //! fmi2SetReal (surge, alternating +1 mm / -1 mm so that every step re-solves) + fmi2DoStep +
 //! fmi2GetReal (the loads), with and without also reading every K[i,j] output.
 //!
-//! The FMU is built with fmu-build's library functions, unzipped, and its
+//! The FMU is written by `msqs fmu` (the release binary), unzipped, and its
 //! binaries/linux64/msqs.so is dlopened (libloading through fmi-sys's FMI 2.0 bindings); the
 //! timed loop calls the raw C function pointers. Median over 31 batches of ~2 ms each.
 //!
@@ -13,6 +13,10 @@ use std::hint::black_box;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
+#[path = "../tests/common/mod.rs"]
+mod common;
+
+use common::{msqs_fmu, packaged_options, workspace};
 use fmi_sys::fmi2::*;
 use msqs::fmi::instance::build_system;
 use msqs::fmi::variables::{self, BuildOptions, InputMode, Variable};
@@ -22,13 +26,6 @@ const BATCHES: usize = 31;
 const BATCH: Duration = Duration::from_millis(2);
 const STEP: f64 = 0.1;
 
-fn workspace() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .parent()
-        .expect("workspace")
-        .to_path_buf()
-}
-
 fn options(input_mode: InputMode) -> BuildOptions {
     BuildOptions {
         input_mode,
@@ -36,23 +33,24 @@ fn options(input_mode: InputMode) -> BuildOptions {
         rho: None,
         g: Some(9.80665),
         deck_file: DECK.to_string(),
+        library: String::new(),
     }
 }
 
 /// Builds the FMU of `input_mode` into `directory`, unzips it there, and returns the unzipped
 /// directory, the variable table and the GUID.
-fn build_and_unzip(
-    directory: &Path,
-    library: &Path,
-    input_mode: InputMode,
-) -> (PathBuf, Vec<Variable>, String) {
+fn build_and_unzip(directory: &Path, input_mode: InputMode) -> (PathBuf, Vec<Variable>, String) {
     let text = std::fs::read_to_string(workspace().join("tests/data/decks").join(DECK))
         .expect("read the deck");
-    let options = options(input_mode);
-    let description =
-        fmu_build::model_description(&text, &options, "OC3Hywind_MAP").expect("model description");
     let fmu = directory.join(format!("oc3_{}.fmu", input_mode.name()));
-    fmu_build::package(&fmu, &description, library, &text, &options).expect("package");
+    let mode = input_mode.name();
+    msqs_fmu(
+        DECK,
+        &["--inputs", mode, "--depth", "320", "--g", "9.80665"],
+        &fmu,
+    );
+    let options = packaged_options(&fmu);
+    assert_eq!(options.input_mode, input_mode);
     let unzipped = directory.join(format!("oc3_{}", input_mode.name()));
     zip::ZipArchive::new(std::fs::File::open(&fmu).expect("open the FMU"))
         .expect("the FMU is a zip")
@@ -61,7 +59,8 @@ fn build_and_unzip(
     let parsed = msqs::deck::parse(&text).expect("deck");
     let system = build_system(&parsed.deck, &options).expect("system");
     let table = variables::variables(&system, &options);
-    (unzipped, table, description.guid)
+    let guid = variables::guid(&text, &options, &table);
+    (unzipped, table, guid)
 }
 
 /// The raw C entry points of one loaded FMU binary.
@@ -376,10 +375,9 @@ fn main() {
     // `cargo test --benches` runs this with no --bench flag: a quick smoke run is enough there,
     // but the measurement is the same code, so just run it.
     let directory = tempfile::tempdir().expect("temporary directory");
-    let library = fmu_build::build_library(&workspace()).expect("build msqs.so");
     let mut rows = Vec::new();
     for mode in [InputMode::Pose, InputMode::Nodes] {
-        let (unzipped, table, guid) = build_and_unzip(directory.path(), &library, mode);
+        let (unzipped, table, guid) = build_and_unzip(directory.path(), mode);
         rows.extend(bench_mode(&unzipped, &table, &guid, mode));
     }
     rows.push(bench_direct());

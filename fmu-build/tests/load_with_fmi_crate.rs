@@ -1,13 +1,16 @@
-//! The OC3 Hywind FMU, built with fmu-build's library functions into a temporary directory,
+//! The OC3 Hywind FMU, written by `msqs fmu` (the release binary) into a temporary directory,
 //! loaded by an independent FMI 2.0 importer (the `fmi` crate: it unzips the FMU, parses
 //! modelDescription.xml with its own schema, dlopens binaries/linux64/msqs.so and calls the C
 //! ABI), and driven through instantiate (co-simulation) .. free. The outputs after one step at
 //! 10 m surge must match msqs's own solver, run directly on the same deck, to 1e-12.
 //!
-//! Needs `cargo` on PATH: `fmu_build::build_library` builds msqs.so (cargo-zigbuild if found).
+//! Needs `cargo` on PATH: `cargo build --release --bin msqs` makes sure the binary is current.
+
+mod common;
 
 use std::path::{Path, PathBuf};
-use std::sync::OnceLock;
+
+use common::{msqs_fmu, packaged_options, workspace};
 
 use fmi::fmi2::import::Fmi2Import;
 use fmi::fmi2::instance::{CoSimulation, Common};
@@ -24,13 +27,6 @@ const DECK: &str = "OC3Hywind_MAP.dat";
 const SURGE: f64 = 10.0;
 const TOLERANCE: f64 = 1e-12;
 
-fn workspace() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .parent()
-        .expect("fmu-build sits in the workspace")
-        .to_path_buf()
-}
-
 fn deck_text() -> String {
     let path = workspace().join("tests/data/decks").join(DECK);
     std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
@@ -44,23 +40,19 @@ fn options(input_mode: InputMode) -> BuildOptions {
         rho: None,
         g: Some(9.80665),
         deck_file: DECK.to_string(),
+        library: String::new(),
     }
 }
 
-/// The msqs cdylib, built once for all tests of this file.
-fn library() -> &'static Path {
-    static LIBRARY: OnceLock<PathBuf> = OnceLock::new();
-    LIBRARY.get_or_init(|| fmu_build::build_library(&workspace()).expect("build msqs.so"))
-}
-
-/// Builds the FMU into `directory` with fmu-build's library functions.
+/// Writes the FMU into `directory` with `msqs fmu`.
 fn build_fmu(directory: &Path, input_mode: InputMode) -> PathBuf {
-    let text = deck_text();
-    let options = options(input_mode);
-    let description =
-        fmu_build::model_description(&text, &options, "OC3Hywind_MAP").expect("model description");
     let fmu = directory.join(format!("oc3_{}.fmu", input_mode.name()));
-    fmu_build::package(&fmu, &description, library(), &text, &options).expect("package");
+    let mode = input_mode.name();
+    msqs_fmu(
+        DECK,
+        &["--inputs", mode, "--depth", "320", "--g", "9.80665"],
+        &fmu,
+    );
     fmu
 }
 
@@ -113,7 +105,10 @@ fn run(input_mode: InputMode) {
         .co_simulation
         .as_ref()
         .expect("a co-simulation FMU");
-    assert_eq!(co_simulation.model_identifier, fmu_build::MODEL_IDENTIFIER);
+    assert_eq!(
+        co_simulation.model_identifier,
+        msqs::fmi::description::MODEL_IDENTIFIER
+    );
 
     let d = direct(input_mode);
     let system = &d.system;
@@ -244,7 +239,15 @@ fn fmi_crate_reads_the_variable_table() {
     let fmu = build_fmu(directory.path(), InputMode::Pose);
     let import: Fmi2Import = fmi::import::from_path(&fmu).expect("import");
     let parsed = msqs::deck::parse(&deck_text()).expect("deck");
-    let options = options(InputMode::Pose);
+    let options = packaged_options(&fmu);
+    assert_eq!(
+        options,
+        BuildOptions {
+            library: options.library.clone(),
+            ..self::options(InputMode::Pose)
+        }
+    );
+    assert!(options.library.starts_with("fnv1a64-"), "{options:?}");
     let system = build_system(&parsed.deck, &options).expect("system");
     let table = msqs::fmi::variables::variables(&system, &options);
     let description = import.model_description();

@@ -4,6 +4,7 @@ pub mod output;
 pub mod bench;
 pub mod element;
 pub mod farm;
+pub mod fmu;
 pub mod plot;
 #[cfg(feature = "png")]
 pub mod png;

@@ -22,13 +22,13 @@ pub struct EnvironmentArgs {
     /// Water depth [m]; the seabed is z = -depth. Default: the depth of the deepest Fix node
     /// (required for MAP++ decks that write `depth`).
     #[arg(long, value_name = "D", allow_hyphen_values = true)]
-    depth: Option<f64>,
+    pub depth: Option<f64>,
     /// Water density [kg/m^3] (default 1025).
     #[arg(long, value_name = "R", allow_hyphen_values = true)]
-    rho: Option<f64>,
+    pub rho: Option<f64>,
     /// Gravity [m/s^2] (default 9.81; OpenFAST uses 9.80665).
     #[arg(long, value_name = "G", allow_hyphen_values = true)]
-    g: Option<f64>,
+    pub g: Option<f64>,
 }
 
 #[derive(Args)]

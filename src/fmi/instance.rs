@@ -97,6 +97,9 @@ impl Failure {
 /// The master's logger: (status, category, message).
 pub type Logger = Box<dyn FnMut(Status, &str, &str) + Send>;
 
+/// The log category of the deck's warnings, logged at fmi2Instantiate with status fmi2OK.
+pub const DECK_WARNING_CATEGORY: &str = "logWarning";
+
 /// The line forces at each node and each body's 6-DOF load.
 pub(super) type Loads = (Vec<[f64; 3]>, Vec<[f64; 6]>);
 
@@ -264,8 +267,17 @@ pub fn resource_directory(uri: &str) -> Result<PathBuf, String> {
     Ok(PathBuf::from(decoded))
 }
 
+/// What fmi2Instantiate reads from resources/: the deck's text, the parsed deck, the build
+/// options and the deck's warnings (as `msqs solve` prints them).
+pub struct Resources {
+    pub text: String,
+    pub deck: Deck,
+    pub options: BuildOptions,
+    pub warnings: Vec<String>,
+}
+
 /// Reads resources/build.txt and the deck, and builds the system with the build options.
-pub fn load_resources(directory: &Path) -> Result<(String, Deck, BuildOptions), String> {
+pub fn load_resources(directory: &Path) -> Result<Resources, String> {
     let read = |name: &str| {
         let path = directory.join(name);
         std::fs::read_to_string(&path).map_err(|e| format!("cannot read {}: {e}", path.display()))
@@ -277,17 +289,37 @@ pub fn load_resources(directory: &Path) -> Result<(String, Deck, BuildOptions), 
     let located = |e: deck::DeckError| format!("{}: {e}", options.deck_file);
     let text = deck::utf8(&bytes).map_err(located)?.to_string();
     let parsed = deck::parse(&text).map_err(located)?;
-    Ok((text, parsed.deck, options))
+    let warnings = parsed.warnings.iter().map(|w| w.to_string()).collect();
+    Ok(Resources {
+        text,
+        deck: parsed.deck,
+        options,
+        warnings,
+    })
 }
 
 /// The system of a deck with explicit environment values.
 pub fn build_system(deck: &Deck, options: &BuildOptions) -> Result<System, String> {
+    build_system_reporting(deck, options, &mut Vec::new())
+}
+
+/// [`build_system`], adding the conversion's warnings (solver options msqs does not use, ...)
+/// to `warnings`, each as `warning: ...` (a parse warning reads `deck line L, column C:
+/// warning: ...`).
+pub fn build_system_reporting(
+    deck: &Deck,
+    options: &BuildOptions,
+    warnings: &mut Vec<String>,
+) -> Result<System, String> {
     let env = EnvironmentSettings {
         depth: options.depth,
         rho: options.rho,
         g: options.g,
     };
-    System::from_deck(deck, &env, &mut Vec::new()).map_err(|e| e.to_string())
+    let mut found = Vec::new();
+    let system = System::from_deck(deck, &env, &mut found).map_err(|e| e.to_string())?;
+    warnings.extend(found.into_iter().map(|w| format!("warning: {w}")));
+    Ok(system)
 }
 
 impl Instance {
@@ -300,8 +332,13 @@ impl Instance {
         logger: Logger,
         logging_on: bool,
     ) -> Result<Instance, String> {
-        let (text, deck, options) = load_resources(resources)?;
-        let system = build_system(&deck, &options)?;
+        let Resources {
+            text,
+            deck,
+            options,
+            mut warnings,
+        } = load_resources(resources)?;
+        let system = build_system_reporting(&deck, &options, &mut warnings)?;
         let variables = variables::variables(&system, &options);
         let expected = variables::guid(&text, &options, &variables);
         if expected != guid {
@@ -312,6 +349,17 @@ impl Instance {
         }
         let values = variables.iter().map(|v| v.start.unwrap_or(0.0)).collect();
         let solved_poses = zero_poses(&system);
+        let mut logger = logger;
+        // The deck's warnings, as `msqs fmu` and `msqs solve` print them: status fmi2OK (the
+        // instance is usable), category logWarning, whatever the debug logging says, so that
+        // the master's log shows what the model may not be doing as the deck's author meant.
+        for warning in &warnings {
+            logger(
+                Status::Ok,
+                DECK_WARNING_CATEGORY,
+                &format!("{}: {warning}", options.deck_file),
+            );
+        }
         Ok(Instance {
             index: InputIndex::new(&system, &variables),
             name: name.to_string(),

@@ -81,20 +81,29 @@ pub struct BuildOptions {
     pub g: Option<f64>,
     /// File name of the deck inside resources/.
     pub deck_file: String,
+    /// The digest of the FMU's library (binaries/linux64/msqs.so) that the packager wrote
+    /// ([`library_digest`]), part of the GUID: FMUs of one deck made with libraries of different
+    /// bytes have different GUIDs, so that a saved state of one is refused by the other. Empty
+    /// for an instance made in-process without a packaged library (tests, benchmarks).
+    pub library: String,
 }
 
 impl BuildOptions {
     /// The `resources/build.txt` text: one `key = value` per line.
     pub fn to_text(&self) -> String {
         let opt = |v: Option<f64>| v.map_or("default".to_string(), |v| format!("{v:?}"));
-        format!(
+        let mut text = format!(
             "# msqs FMU build options\ninputs = {}\ndepth = {}\nrho = {}\ng = {}\ndeck = {}\n",
             self.input_mode.name(),
             opt(self.depth),
             opt(self.rho),
             opt(self.g),
             self.deck_file
-        )
+        );
+        if !self.library.is_empty() {
+            text.push_str(&format!("library = {}\n", self.library));
+        }
+        text
     }
 
     /// Reads `to_text`'s format back.
@@ -105,6 +114,7 @@ impl BuildOptions {
             rho: None,
             g: None,
             deck_file: String::new(),
+            library: String::new(),
         };
         for (number, line) in text.lines().enumerate() {
             let line = line.trim();
@@ -133,6 +143,7 @@ impl BuildOptions {
                 "rho" => options.rho = number_or_default(value)?,
                 "g" => options.g = number_or_default(value)?,
                 "deck" => options.deck_file = value.to_string(),
+                "library" => options.library = value.to_string(),
                 other => return Err(format!("build.txt: unknown key {other}")),
             }
         }
@@ -141,6 +152,16 @@ impl BuildOptions {
         }
         Ok(options)
     }
+}
+
+/// The digest of an FMU library's bytes that [`BuildOptions::library`] records:
+/// `fnv1a64-<16 hex digits>-<length in bytes>`. It identifies a build, it is no signature.
+pub fn library_digest(bytes: &[u8]) -> String {
+    let mut hash: u64 = 0xcbf2_9ce4_8422_2325;
+    for &byte in bytes {
+        hash = (hash ^ byte as u64).wrapping_mul(0x0000_0100_0000_01b3);
+    }
+    format!("fnv1a64-{hash:016x}-{}", bytes.len())
 }
 
 /// FMI causality.
@@ -701,11 +722,13 @@ pub fn variables(system: &System, options: &BuildOptions) -> Vec<Variable> {
     table
 }
 
-/// A GUID that hashes the deck text, the build options and the variable table (FNV-1a, 128
-/// bits), so an FMU whose modelDescription does not match its resources is caught at
-/// fmi2Instantiate.
+/// A GUID that hashes the msqs version, the deck text, the build options (with the library's
+/// digest) and the variable table (FNV-1a, 128 bits), so an FMU whose modelDescription does
+/// not match its resources is caught at fmi2Instantiate, and the states of two builds (another
+/// deck, options, version or library) do not restore into each other.
 pub fn guid(deck_text: &str, options: &BuildOptions, table: &[Variable]) -> String {
     let mut text = String::with_capacity(deck_text.len() + 64 * table.len());
+    text.push_str(concat!("msqs ", env!("CARGO_PKG_VERSION"), "\u{0}"));
     text.push_str(deck_text);
     text.push('\u{0}');
     text.push_str(&options.to_text());

@@ -1,5 +1,5 @@
 """Fixtures for the other-masters tests: the OC3 Hywind FMU, built once per session with the
-same command a user would run (`cargo run -p fmu-build ...` from the repository root)."""
+same command a user would run (`cargo run --release --bin msqs -- fmu ...` from the repository root)."""
 
 import subprocess
 from pathlib import Path
@@ -12,7 +12,7 @@ DECK = "tests/data/decks/OC3Hywind_MAP.dat"
 
 def build_fmu(output: Path, inputs: str) -> Path:
     command = [
-        "cargo", "run", "-q", "--release", "-p", "fmu-build", "--",
+        "cargo", "run", "-q", "--release", "--bin", "msqs", "--", "fmu",
         DECK, "--depth", "320", "--g", "9.80665", "--inputs", inputs, "-o", str(output),
     ]
     result = subprocess.run(command, cwd=REPO, capture_output=True, text=True)

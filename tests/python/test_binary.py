@@ -1,12 +1,8 @@
-"""The FMU's binary itself: the glibc it needs, what it exports, its size.
-
-The FMU is built exactly as ./demo builds target/demo/OC3Hywind.fmu (same command, into a
-temporary directory); fmu-build says on stderr which toolchain built binaries/linux64/msqs.so:
-`zig` (cargo-zigbuild, for glibc 2.17) or `host` (cargo build, this machine's glibc). The library
-is read from the FMU with `objdump -T` (binutils, there wherever gcc is).
-
-Outside CI a host-built binary skips the glibc check (the machine lacks cargo-zigbuild); under CI
-(CI=true), where scripts/venv.sh installs it, a host-built binary or a missing objdump fails.
+"""The FMU's binary itself, as users get it: binaries/linux64/msqs.so of the OC3 FMU that the
+wheel's ``msqs fmu`` wrote in a clean environment (conftest.py's ``user_fmus``; the library the
+wheel's binary carries, built with zig for glibc 2.17). The library is read from the FMU with
+`objdump -T` (binutils, there wherever gcc is): the glibc it needs, what it exports, its size.
+Under CI (CI=true) a missing objdump fails; elsewhere it skips.
 """
 import ctypes
 import os
@@ -17,7 +13,7 @@ import zipfile
 
 import pytest
 
-from conftest import DECKS_DIR, REPO
+
 
 CI = os.environ.get("CI") == "true"
 GLIBC_FLOOR = (2, 17)
@@ -44,25 +40,13 @@ CO_SIMULATION = {
 
 
 @pytest.fixture(scope="module")
-def built(tmp_path_factory):
-    """(path of the .fmu, path of its extracted msqs.so, the toolchain fmu-build reported,
-    fmu-build's stderr), built with ./demo's command."""
-    out = tmp_path_factory.mktemp("binary")
-    fmu = out / "OC3Hywind.fmu"
-    cargo = shutil.which("cargo") or "cargo"
-    result = subprocess.run(
-        [cargo, "run", "-q", "--release", "-p", "fmu-build", "--",
-         str(DECKS_DIR / "OC3Hywind_MAP.dat"), "--inputs", "pose", "--depth", "320",
-         "--g", "9.80665", "-o", str(fmu)],
-        cwd=REPO, capture_output=True, text=True,
-    )
-    assert result.returncode == 0, result.stderr
-    match = re.search(r"^fmu-build: toolchain (\w+)", result.stderr, re.MULTILINE)
-    assert match, f"fmu-build did not say which toolchain it used:\n{result.stderr}"
-    library = out / "msqs.so"
+def built(user_fmus, tmp_path_factory):
+    """(path of the .fmu, path of its extracted msqs.so, what msqs fmu printed)."""
+    fmu, output, _ = user_fmus["oc3"]
+    library = tmp_path_factory.mktemp("binary") / "msqs.so"
     with zipfile.ZipFile(fmu) as z:
         library.write_bytes(z.read("binaries/linux64/msqs.so"))
-    return fmu, library, match.group(1), result.stderr
+    return fmu, library, output
 
 
 def objdump_dynamic_symbols(library):
@@ -89,18 +73,8 @@ def objdump_dynamic_symbols(library):
     return rows
 
 
-def test_built_with_zig_under_ci(built):
-    _, _, toolchain, stderr = built
-    if CI:
-        assert toolchain == "zig", (
-            "under CI the FMU's binary must be built with cargo-zigbuild (glibc 2.17), "
-            f"but fmu-build fell back to the host toolchain:\n{stderr}"
-        )
-    assert toolchain in ("zig", "host")
-
-
 def test_glibc_symbol_versions_at_most_2_17(built):
-    _, library, toolchain, stderr = built
+    _, library, output = built
     versions = sorted(
         {tuple(int(n) for n in v[len("GLIBC_"):].split("."))
          for _, _, v, _ in objdump_dynamic_symbols(library)
@@ -108,20 +82,15 @@ def test_glibc_symbol_versions_at_most_2_17(built):
     )
     assert versions, "the library requires no GLIBC_ symbol version at all"
     highest = versions[-1]
-    if toolchain == "host" and not CI:
-        pytest.skip(
-            f"built with the host toolchain (no cargo-zigbuild here): needs glibc >= "
-            f"{'.'.join(map(str, highest))}"
-        )
     assert highest[:2] <= GLIBC_FLOOR, (
-        f"highest GLIBC_ version {'.'.join(map(str, highest))} > 2.17:\n{stderr}"
+        f"highest GLIBC_ version {'.'.join(map(str, highest))} > 2.17:\n{output}"
     )
-    # fmu-build's own reading of the ELF says the same.
-    assert f"needs glibc >= {'.'.join(map(str, highest))}" in stderr
+    # msqs fmu's own reading of the ELF says the same.
+    assert f"needs glibc >= {'.'.join(map(str, highest))}" in output
 
 
 def test_exports_exactly_the_co_simulation_functions(built):
-    _, library, _, _ = built
+    _, library, _ = built
     exported = {
         name for flags, section, _, name in objdump_dynamic_symbols(library)
         if section != "*UND*" and "l" not in flags.split()
@@ -138,9 +107,7 @@ def test_exports_exactly_the_co_simulation_functions(built):
 
 def test_no_libgcc_s_from_zig(built):
     """zig links its own unwinder: the zig build needs only glibc's libraries."""
-    _, library, toolchain, _ = built
-    if toolchain != "zig":
-        pytest.skip("built with the host toolchain")
+    _, library, _ = built
     text = subprocess.run(
         [shutil.which("objdump") or "objdump", "-p", str(library)],
         capture_output=True, text=True, check=True,
@@ -150,14 +117,14 @@ def test_no_libgcc_s_from_zig(built):
 
 
 def test_sizes(built):
-    fmu, library, _, _ = built
+    fmu, library, _ = built
     assert library.stat().st_size <= MAX_LIBRARY_BYTES, f"msqs.so: {library.stat().st_size} bytes"
     assert fmu.stat().st_size <= MAX_FMU_BYTES, f"{fmu.name}: {fmu.stat().st_size} bytes"
 
 
 def test_the_stripped_library_loads_here(built):
     """dlopen the library out of the FMU and ask its FMI version (no instance needed)."""
-    _, library, _, _ = built
+    _, library, _ = built
     lib = ctypes.CDLL(str(library))
     lib.fmi2GetVersion.restype = ctypes.c_char_p
     assert lib.fmi2GetVersion() == b"2.0"

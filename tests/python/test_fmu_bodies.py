@@ -12,7 +12,6 @@ largest entry of the same kind).
 """
 import json
 import math
-import shutil
 import subprocess
 import sys
 
@@ -22,7 +21,7 @@ from fmpy import extract, read_model_description, simulate_fmu
 from fmpy.fmi2 import FMU2Slave
 from fmpy.validation import validate_fmu
 
-from conftest import DECKS_DIR, _run
+from conftest import DECKS_DIR, _run, build_fmu
 
 POSE = ("x", "y", "z", "roll", "pitch", "yaw")
 LOADS = ("Fx", "Fy", "Fz", "Mx", "My", "Mz")
@@ -35,12 +34,9 @@ RTOL = 1e-9
 
 
 @pytest.fixture(scope="module")
-def three_fmu(tmp_path_factory):
-    cargo = shutil.which("cargo") or "cargo"
+def three_fmu(tmp_path_factory, msqs_bin):
     path = tmp_path_factory.mktemp("bodies") / "three_bodies.fmu"
-    _run([cargo, "run", "-q", "--release", "-p", "fmu-build", "--",
-          str(DECKS_DIR / "three_bodies.map"), "--inputs", "pose", "-o", str(path)])
-    return path
+    return build_fmu(msqs_bin, DECKS_DIR / "three_bodies.map", path, "--inputs", "pose")
 
 
 def cli_solve(msqs_bin, deck, poses, stiffness=True):
@@ -190,14 +186,11 @@ def test_fmu2slave_steps_and_derivatives(three_fmu, msqs_bin, tmp_path):
 
 
 def test_farm_3x3_shared_fmu(msqs_bin, tmp_path):
-    """The issue's done-when: msqs farm --rows 3 --cols 3 --shared, fmu-build --inputs pose:
+    """msqs farm --rows 3 --cols 3 --shared, msqs fmu --inputs pose:
     54 inputs, fmpy validate accepts it, and it steps."""
     deck = tmp_path / "farm.dat"
     _run([str(msqs_bin), "farm", "--rows", "3", "--cols", "3", "--shared", "-o", str(deck)])
-    fmu_path = tmp_path / "farm.fmu"
-    cargo = shutil.which("cargo") or "cargo"
-    _run([cargo, "run", "-q", "--release", "-p", "fmu-build", "--", str(deck), "--inputs", "pose",
-          "-o", str(fmu_path)])
+    fmu_path = build_fmu(msqs_bin, deck, tmp_path / "farm.fmu", "--inputs", "pose")
     md = read_model_description(str(fmu_path))
     inputs = [v.name for v in md.modelVariables if v.causality == "input"]
     assert len(inputs) == 54

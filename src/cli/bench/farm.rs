@@ -281,6 +281,7 @@ fn fmu_step(scene: &FarmScene, budget: Budget) -> Result<Timing, String> {
         rho: None,
         g: None,
         deck_file: "farm.dat".to_string(),
+        library: String::new(),
     };
     let parsed = msqs::deck::parse(&scene.deck).map_err(|e| format!("{}: {e}", scene.name))?;
     let system = build_system(&parsed.deck, &options)?;

@@ -131,6 +131,7 @@ pub fn measure(scene: &StepScene, budget: Budget) -> Result<StepResult, String> 
         rho: scene.rho,
         g: scene.g,
         deck_file: scene.deck_file.to_string(),
+        library: String::new(),
     };
     let parsed = msqs::deck::parse(scene.deck_text).map_err(|e| format!("{}: {e}", scene.name))?;
     let system = build_system(&parsed.deck, &options)?;
