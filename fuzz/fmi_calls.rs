@@ -54,6 +54,7 @@ fn fixture() -> &'static Fixture {
             rho: None,
             g: Some(9.80665),
             deck_file: "OC3Hywind_MAP.dat".to_string(),
+            library: String::new(),
         };
         let directory = std::env::temp_dir().join(format!("msqs-fmi-calls-{}", std::process::id()));
         std::fs::create_dir_all(&directory).expect("resources directory");

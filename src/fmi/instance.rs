@@ -15,7 +15,7 @@
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::{Path, PathBuf};
 
-pub use super::model::{build_system, Snapshot};
+pub use super::model::{build_system, build_system_reporting, Snapshot};
 use super::model::{Model, Note};
 use super::phase::Outcome;
 pub use super::phase::{Call, Failure, Phase, Status};
@@ -24,6 +24,9 @@ use crate::deck::{self, Deck};
 
 /// The master's logger: (status, category, message).
 pub type Logger = Box<dyn FnMut(Status, &str, &str) + Send>;
+
+/// The log category of the deck's warnings, logged at fmi2Instantiate with status fmi2OK.
+pub const DECK_WARNING_CATEGORY: &str = "logWarning";
 
 /// What a call hands back, and the status that decides the next phase.
 pub trait Reported {
@@ -95,8 +98,17 @@ pub fn resource_directory(uri: &str) -> Result<PathBuf, String> {
     Ok(PathBuf::from(decoded))
 }
 
+/// What fmi2Instantiate reads from resources/: the deck's text, the parsed deck, the build
+/// options and the deck's warnings (as `msqs solve` prints them).
+pub struct Resources {
+    pub text: String,
+    pub deck: Deck,
+    pub options: BuildOptions,
+    pub warnings: Vec<String>,
+}
+
 /// Reads resources/build.txt and the deck, and builds the system with the build options.
-pub fn load_resources(directory: &Path) -> Result<(String, Deck, BuildOptions), String> {
+pub fn load_resources(directory: &Path) -> Result<Resources, String> {
     let read = |name: &str| {
         let path = directory.join(name);
         std::fs::read_to_string(&path).map_err(|e| format!("cannot read {}: {e}", path.display()))
@@ -108,7 +120,13 @@ pub fn load_resources(directory: &Path) -> Result<(String, Deck, BuildOptions), 
     let located = |e: deck::DeckError| format!("{}: {e}", options.deck_file);
     let text = deck::utf8(&bytes).map_err(located)?.to_string();
     let parsed = deck::parse(&text).map_err(located)?;
-    Ok((text, parsed.deck, options))
+    let warnings = parsed.warnings.iter().map(|w| w.to_string()).collect();
+    Ok(Resources {
+        text,
+        deck: parsed.deck,
+        options,
+        warnings,
+    })
 }
 
 impl Instance {
@@ -121,8 +139,13 @@ impl Instance {
         logger: Logger,
         logging_on: bool,
     ) -> Result<Instance, String> {
-        let (text, deck, options) = load_resources(resources)?;
-        let system = build_system(&deck, &options)?;
+        let Resources {
+            text,
+            deck,
+            options,
+            mut warnings,
+        } = load_resources(resources)?;
+        let system = build_system_reporting(&deck, &options, &mut warnings)?;
         let variables = variables::variables(&system, &options);
         let expected = variables::guid(&text, &options, &variables);
         if expected != guid {
@@ -130,6 +153,17 @@ impl Instance {
                 "GUID mismatch: modelDescription.xml says {guid} but the resources give \
                  {expected} (the FMU's files do not belong together)"
             ));
+        }
+        let mut logger = logger;
+        // The deck's warnings, as `msqs fmu` and `msqs solve` print them: status fmi2OK (the
+        // instance is usable), category logWarning, whatever the debug logging says, so that
+        // the master's log shows what the model may not be doing as the deck's author meant.
+        for warning in &warnings {
+            logger(
+                Status::Ok,
+                DECK_WARNING_CATEGORY,
+                &format!("{}: {warning}", options.deck_file),
+            );
         }
         Ok(Instance {
             name: name.to_string(),

@@ -64,12 +64,26 @@ pub struct Snapshot {
 
 /// The system of a deck with explicit environment values.
 pub fn build_system(deck: &Deck, options: &BuildOptions) -> Result<System, String> {
+    build_system_reporting(deck, options, &mut Vec::new())
+}
+
+/// [`build_system`], adding the conversion's warnings (solver options msqs does not use, ...)
+/// to `warnings`, each as `warning: ...` (a parse warning reads `deck line L, column C:
+/// warning: ...`).
+pub fn build_system_reporting(
+    deck: &Deck,
+    options: &BuildOptions,
+    warnings: &mut Vec<String>,
+) -> Result<System, String> {
     let env = EnvironmentSettings {
         depth: options.depth,
         rho: options.rho,
         g: options.g,
     };
-    System::from_deck(deck, &env, &mut Vec::new()).map_err(|e| e.to_string())
+    let mut found = Vec::new();
+    let system = System::from_deck(deck, &env, &mut found).map_err(|e| e.to_string())?;
+    warnings.extend(found.into_iter().map(|w| format!("warning: {w}")));
+    Ok(system)
 }
 
 /// Every variable's start value (0 for outputs), by value reference - 1.
