@@ -7,8 +7,9 @@ modelDescription.xml with FMI Library, unzips the FMU itself and drives the C AB
    step equal fmpy's for the same sequence of fmi2SetReal / fmi2DoStep calls.
 3. The same ramp with a pose that cannot be solved (platform.z = -400 m, the fairleads below
    the seabed) from step 5: with solver.on_failure = 1 (stop) the execution ends in its error
-   state at the last good step; with 2 (hold) it runs to the end with solver.ok false while
-   the pose is unsolvable (see the two tests' docstrings for exactly what libcosim does).
+   state at the last good step; with 2 (hold) and 3 (hold quietly, every call fmi2OK) it runs
+   to the end with solver.ok false while the pose is unsolvable (see the tests' docstrings
+   for exactly what libcosim does).
 """
 
 import json
@@ -289,65 +290,60 @@ def fmu_messages(log, status):
 
 def test_stop_on_failure_ends_the_execution(oc3_pose_fmu):
     """solver.on_failure = 1 (stop, the start value; here set with integer_initial_value):
-    the FMU's fmi2DoStep of step 5 returns fmi2Discard (fmi2Terminated set). libcosim (libcosimpy
-    0.0.6) does not ask fmi2GetBooleanStatus: for it a discarded step is a failed step, and
+    the FMU's fmi2DoStep of step 5 returns fmi2Discard (fmi2Terminated set) and the instance is
+    in StepFailed. libcosim (libcosimpy 0.0.6) does not ask fmi2GetBooleanStatus: for it a
+    discarded step is a failed step, and
     - execution.step() returns False; libcosimc's last error is COSIM_ERRC_SIMULATION_ERROR
       (11) "Simulation error: oc3: Step not complete"; the status says state ERROR with
       current_time at the end of step 4, the last good one (its error_code stays SUCCESS: that
       field reports errors of an asynchronous execution.start());
     - the observer is not updated after the failed step: it keeps step 4's values, solver.ok
       true and platform.z 0 (libcosim never reads the outputs that hold the kept solution);
-    - the error state does not latch: each further step() calls fmi2DoStep again from the
-      same time, 0.4 s (the FMU's last successful time). While the pose is still unsolvable
-      (steps 6, 7: the override moved the surge on, so the FMU tries the new pose) that is
-      fmi2Discard again and step() is False with nothing changed; once platform.z is 0 again (from step 8) the FMU solves, step()
-      is True, the state is back to STOPPED and the time advances from 0.4 s: the execution
-      ends 3 steps short of the steps asked for, having lost no result;
-    - the FMU's Discard messages reach libcosim's log at debug level only.
+    - each further step() sets the override's inputs first, which the FMU refuses in
+      StepFailed (fmi2SetReal: fmi2Error naming the failed step's time, 0.4 s): step() is
+      False with libcosim's "Model error: ..." and that message, nothing changes, and the
+      execution stays in its error state at 0.4 s to the end, having lost no result;
+    - the FMU's Discard reaches libcosim's log at debug level, the refusals at error level.
     No hang, no crash: the whole run takes milliseconds."""
     result, log = run_failure(oc3_pose_fmu, 1)
     assert result["initial"] is True
     rows = result["rows"]
     ns = int(STEP * NANOS)
-    failed = range(FAIL_STEP, BACK_STEP)
     last_good = rows[FAIL_STEP - 2]["observed"]
-    done = 0  # the steps libcosim completed
+    refused = ("Simulation error: oc3: Model error: fmi2SetReal is not allowed in the step "
+               "failed state: the step from t = 0.4 s failed (solver.on_failure = 1, stop); "
+               "restore a state with fmi2SetFMUstate or call fmi2Reset\n")
     for row in rows:
         k = row["step"]
         observed = row["observed"]
         assert observed["integer"][0] == 1
-        if k in failed:
-            assert row["ok"] is False, row
-            assert row["status"] == {
-                "time": (FAIL_STEP - 1) * ns,
-                "state": CosimExecutionState.ERROR.value,
-                "error_code": CosimErrorCode.SUCCESS.value,
-            }, row
-            assert row["error"] == [COSIM_ERRC_SIMULATION_ERROR,
-                                    "Simulation error: oc3: Step not complete\n"]
-            assert observed == last_good, (k, observed, last_good)
-        else:
-            done += 1
+        if k < FAIL_STEP:
             assert row["ok"] is True, row
-            assert row["status"] == {"time": done * ns, "state": 0, "error_code": 0}, row
+            assert row["status"] == {"time": k * ns, "state": 0, "error_code": 0}, row
             assert observed["ok"] == [True]
             assert observed["real"]["platform.x"] == surge(k)
             assert observed["real"]["platform.z"] == 0.0
-    assert done == STEPS + 1 - len(failed)
+            continue
+        assert row["ok"] is False, row
+        assert row["status"] == {
+            "time": (FAIL_STEP - 1) * ns,
+            "state": CosimExecutionState.ERROR.value,
+            "error_code": CosimErrorCode.SUCCESS.value,
+        }, row
+        message = "Simulation error: oc3: Step not complete\n" if k == FAIL_STEP else refused
+        assert row["error"] == [COSIM_ERRC_SIMULATION_ERROR, message], row
+        assert observed == last_good, (k, observed, last_good)
     assert last_good["real"]["platform.x"] == surge(FAIL_STEP - 1)
-    # line 1 slackens with the surge, the failed steps leaving no trace in the values
-    h1 = [row["observed"]["real"]["line[1].H"] for row in rows if row["step"] not in failed]
-    assert all(a > b for a, b in zip(h1, h1[1:])), h1
-    assert close(h1[STEPS - 1 - len(failed)], 523_648.149_880_638, 1e-9)  # step 10: 10 m surge
-    # what the FMU said: one Discard per failed fmi2DoStep, each with the solve's reason;
-    # nothing above debug level
+    # what the FMU said: one Discard, with the solve's reason; then one refusal per step()
     discards = fmu_messages(log, "discard")
-    assert len(discards) == len(failed), discards
-    for m in discards:
-        assert m.startswith("fmi2DoStep: the mooring could not be solved: element 1: the "
-                            "anchor is on the seabed but the fairlead is 150 m below it"), m
-        assert "(step from t = 0.4 s); solver.on_failure = 1 (stop)" in m, m
-    assert not fmu_messages(log, "warning") and not fmu_messages(log, "error")
+    assert len(discards) == 1, discards
+    assert discards[0].startswith("fmi2DoStep: the mooring could not be solved: element 1: the "
+                                  "anchor is on the seabed but the fairlead is 150 m below it")
+    assert "(step from t = 0.4 s); solver.on_failure = 1 (stop)" in discards[0], discards[0]
+    errors = fmu_messages(log, "error")
+    assert len(errors) == STEPS + 1 - FAIL_STEP, errors
+    assert all("not allowed in the step failed state" in m for m in errors), errors
+    assert not fmu_messages(log, "warning")
     assert result["elapsed"] < 5.0, result["elapsed"]
 
 
@@ -412,3 +408,24 @@ def test_hold_on_failure_runs_to_the_end(oc3_pose_fmu):
         assert m.startswith("fmi2DoStep: ") and "could not be solved" in m, m
         assert f"(step from t = {(k - 1) * STEP:g} s); solver.on_failure = 2 (hold)" in m, m
     assert not fmu_messages(log, "discard") and not fmu_messages(log, "error")
+
+
+def test_hold_quietly_runs_to_the_end_with_fmi2ok(oc3_pose_fmu):
+    """solver.on_failure = 3 (hold quietly): every fmi2DoStep is fmi2OK, every step() True, the
+    execution at step 10 in state STOPPED; solver.ok false on steps 5-7 (platform.z = -400)
+    and their outputs step 4's bit for bit, as with hold; the FMU logs nothing with a status
+    above fmi2OK (no warning, discard or error in libcosim's log)."""
+    quiet, log = run_failure(oc3_pose_fmu, 3)
+    held, _ = run_failure(oc3_pose_fmu, 2)
+    assert quiet["initial"] is True
+    bad = range(FAIL_STEP, BACK_STEP)
+    for k, (row, hold_row) in enumerate(zip(quiet["rows"], held["rows"]), start=1):
+        assert row["ok"] is True, row
+        assert row["status"] == {"time": k * int(STEP * NANOS), "state": 0, "error_code": 0}, row
+        observed = row["observed"]
+        assert observed["integer"][0] == 3
+        assert observed["ok"] == [k not in bad], (k, observed)
+        assert observed["real"] == hold_row["observed"]["real"], k
+    for status in ("warning", "discard", "error"):
+        assert not fmu_messages(log, status), (status, fmu_messages(log, status))
+    assert quiet["elapsed"] < 5.0, quiet["elapsed"]
