@@ -105,75 +105,7 @@ pub fn model_description(
     let table = variables::variables(&system, options);
     let guid = variables::guid(deck_text, options, &table);
     let model_variables: Vec<md::ScalarVariable> = table.iter().map(scalar_variable).collect();
-    // ModelStructure: 1-based indices into ModelVariables, from the node graph.
-    let one_based = |list: &[usize]| list.iter().map(|&i| i as u32 + 1).collect::<Vec<_>>();
-    let dependencies = structure::dependencies(&system, options.input_mode, &table);
-    let outputs: Vec<md::Unknown> = dependencies
-        .iter()
-        .map(|d| md::Unknown {
-            index: d.output as u32 + 1,
-            dependencies: Some(one_based(&d.inputs)),
-        })
-        .collect();
-    let initial_unknowns: Vec<md::Unknown> = dependencies
-        .iter()
-        .map(|d| {
-            let mut known = d.inputs.clone();
-            known.extend(&d.parameters);
-            known.sort_unstable();
-            md::Unknown {
-                index: d.output as u32 + 1,
-                dependencies: Some(one_based(&known)),
-            }
-        })
-        .collect();
-    let unit_definitions = UNITS
-        .iter()
-        .map(|u| {
-            let [kg, m, s, rad] = u.exponents;
-            md::Unit {
-                name: u.name.to_string(),
-                base_unit: Some(md::BaseUnit {
-                    kg,
-                    m,
-                    s,
-                    rad,
-                    ..md::BaseUnit::default()
-                }),
-                display_units: u
-                    .display
-                    .iter()
-                    .map(|&(name, factor)| md::DisplayUnit {
-                        name: name.to_string(),
-                        factor,
-                        offset: 0.0,
-                    })
-                    .collect(),
-            }
-        })
-        .collect();
-    let log_categories = [
-        (
-            "logStatusError",
-            "Errors: bad arguments, calls in the wrong state",
-        ),
-        (
-            "logStatusDiscard",
-            "Discarded steps: the mooring could not be solved",
-        ),
-        ("logStatusWarning", "Warnings"),
-        (
-            DECK_WARNING_CATEGORY,
-            "The deck's warnings (at fmi2Instantiate, status fmi2OK)",
-        ),
-        ("logInfo", "Information (with debug logging on)"),
-    ]
-    .iter()
-    .map(|(name, description)| md::LogCategory {
-        name: name.to_string(),
-        description: Some(description.to_string()),
-    })
-    .collect();
+    let model_structure = model_structure(&system, options.input_mode, &table);
     let description = md::ModelDescription {
         model_name: model_name.to_string(),
         guid,
@@ -206,8 +138,8 @@ pub fn model_description(
             can_serialize_fmu_state: true,
             provides_directional_derivative: true,
         },
-        unit_definitions,
-        log_categories,
+        unit_definitions: unit_definitions(),
+        log_categories: log_categories(),
         default_experiment: Some(md::DefaultExperiment {
             start_time: Some(0.0),
             stop_time: Some(10.0),
@@ -215,11 +147,96 @@ pub fn model_description(
             step_size: Some(0.1),
         }),
         model_variables,
-        model_structure: md::ModelStructure {
-            outputs,
-            initial_unknowns,
-        },
+        model_structure,
         ..md::ModelDescription::default()
     };
     Ok((description, warnings))
+}
+
+/// ModelStructure: 1-based indices into ModelVariables, from the node graph.
+fn model_structure(
+    system: &crate::model::System,
+    mode: InputMode,
+    table: &[variables::Variable],
+) -> md::ModelStructure {
+    let one_based = |list: &[usize]| list.iter().map(|&i| i as u32 + 1).collect::<Vec<_>>();
+    let dependencies = structure::dependencies(system, mode, table);
+    let outputs: Vec<md::Unknown> = dependencies
+        .iter()
+        .map(|d| md::Unknown {
+            index: d.output as u32 + 1,
+            dependencies: Some(one_based(&d.inputs)),
+        })
+        .collect();
+    let initial_unknowns: Vec<md::Unknown> = dependencies
+        .iter()
+        .map(|d| {
+            let mut known = d.inputs.clone();
+            known.extend(&d.parameters);
+            known.sort_unstable();
+            md::Unknown {
+                index: d.output as u32 + 1,
+                dependencies: Some(one_based(&known)),
+            }
+        })
+        .collect();
+    md::ModelStructure {
+        outputs,
+        initial_unknowns,
+    }
+}
+
+/// The units of [`UNITS`], with their display units.
+fn unit_definitions() -> Vec<md::Unit> {
+    UNITS
+        .iter()
+        .map(|u| {
+            let [kg, m, s, rad] = u.exponents;
+            md::Unit {
+                name: u.name.to_string(),
+                base_unit: Some(md::BaseUnit {
+                    kg,
+                    m,
+                    s,
+                    rad,
+                    ..md::BaseUnit::default()
+                }),
+                display_units: u
+                    .display
+                    .iter()
+                    .map(|&(name, factor)| md::DisplayUnit {
+                        name: name.to_string(),
+                        factor,
+                        offset: 0.0,
+                    })
+                    .collect(),
+            }
+        })
+        .collect()
+}
+
+/// The log categories the FMU's messages use.
+fn log_categories() -> Vec<md::LogCategory> {
+    [
+        (
+            "logStatusError",
+            "Errors: bad arguments, calls in the wrong state",
+        ),
+        (
+            "logStatusDiscard",
+            "Discarded steps: the mooring could not be solved",
+        ),
+        ("logStatusWarning", "Warnings"),
+        (
+            DECK_WARNING_CATEGORY,
+            "The deck's warnings (at fmi2Instantiate, status fmi2OK)",
+        ),
+        ("logInfo", "Information (with debug logging on)"),
+    ]
+    .iter()
+    .map(|(name, description)| md::LogCategory {
+        name: name.to_string(),
+        description: Some(description.to_string()),
+    })
+    .collect()
 }
