@@ -22,7 +22,7 @@ use std::path::PathBuf;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex};
 
-use msqs::fmi::instance::{build_system, Instance, Phase, Status};
+use msqs::fmi::instance::{build_system, Call, Instance, Phase, Status};
 use msqs::fmi::state;
 use msqs::fmi::structure;
 use msqs::fmi::variables::{
@@ -1151,4 +1151,38 @@ fn random_call_sequences_keep_to_the_phase_table() {
         );
     }
     assert_eq!(total.in_phase[Phase::Error.code() as usize], 0, "{total:?}");
+}
+
+/// A call that panics (a bug) is an Error and puts the instance into the Error phase: values
+/// are no longer read and no step is taken; a restore (to the saved state's phase) or a reset
+/// leads out.
+#[test]
+fn a_panic_puts_the_instance_into_the_error_phase() {
+    let (mut i, table, _) = instance(&OC3_POSE);
+    initialize(&mut i);
+    assert_eq!(i.do_step(0.0, 0.5).unwrap(), Status::Ok);
+    let saved = i.snapshot().unwrap();
+    let t_fair = pose_index(&table, "line[1].T_fair");
+    let good = get(&mut i, t_fair);
+    let f = i
+        .run(Call::GetReal, |_| -> Result<Status, _> { panic!("a bug") })
+        .unwrap_err();
+    assert_eq!(f.status, Status::Error);
+    assert!(f.message.contains("internal error"), "{}", f.message);
+    assert_eq!(i.phase(), Phase::Error);
+    let mut out = [0.0];
+    assert!(i.get_real(&[vr(t_fair)], &mut out).is_err());
+    assert!(i.do_step(0.5, 0.5).is_err());
+    assert!(
+        i.snapshot().is_err(),
+        "no state is saved in the Error phase"
+    );
+    i.restore(&saved).unwrap();
+    assert_eq!(i.phase(), Phase::StepComplete);
+    assert_eq!(get(&mut i, t_fair), good);
+    assert_eq!(i.do_step(0.5, 0.5).unwrap(), Status::Ok);
+    let _ = i.run(Call::DoStep, |_| -> Result<Status, _> { panic!("a bug") });
+    assert_eq!(i.phase(), Phase::Error);
+    i.reset().unwrap();
+    assert_eq!(i.phase(), Phase::Instantiated);
 }

@@ -178,8 +178,10 @@ impl Instance {
 
     /// Runs `body` as fmi2 function `call`: refused (fmi2Error, nothing changed) if the phase
     /// table does not allow it now; panics caught (fmi2Error, and the instance is in the Error
-    /// phase); the model's notes logged; the phase moved on by the outcome.
-    pub(super) fn run<R: Reported>(
+    /// phase); the model's notes logged; the phase moved on by the outcome. Public for tests
+    /// (a call that panics); the entry points are the methods below.
+    #[doc(hidden)]
+    pub fn run<R: Reported>(
         &mut self,
         call: Call,
         body: impl FnOnce(&mut Instance) -> Result<R, Failure>,
