@@ -492,7 +492,9 @@ def test_fmu_state_get_set_serialize(models, unzipped, case, tmp_path):
             g.time = saved_time
             assert np.array_equal(continuation(g), original)  # doStep: step complete again
             g.fmu.freeFMUstate(restored)
-            assert not [m for m in g.log.messages()], g.log.messages()
+            # nothing but the deck's own warnings, logged at fmi2Instantiate (logWarning)
+            logged = [m for _, c, m in g.log.records if c != "logWarning"]
+            assert not logged, logged
         finally:
             g.free()
         assert not s.log.messages(), s.log.messages()
