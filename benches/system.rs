@@ -20,7 +20,7 @@ use common::machine;
 use msqs::deck;
 use msqs::equilibrium::{Equilibrium, Solution};
 use msqs::model::{EnvironmentSettings, System};
-use msqs::scenes::chain_deck;
+use msqs::tools::scenes::chain_deck;
 use std::hint::black_box;
 use std::time::{Duration, Instant};
 

@@ -1,7 +1,7 @@
-//! The farm generator (`msqs::farm`, `msqs farm`; issue 14 item 3): generated decks parse with
-//! the right counts, the new lines pull with the anchor lines' horizontal tension at rest, every
-//! body balances at rest, the layout's symmetries hold, and bad input is refused.
-#![allow(non_snake_case)]
+//! The farm generator (`msqs::tools::farm`, `msqs farm`): generated decks parse with the right
+//! counts, the new lines pull with the anchor lines' horizontal tension at rest, every body
+//! balances at rest, the layout's symmetries hold, and bad input is refused, in the farm's
+//! words by the library and with the options' names by the command line.
 
 use msqs::body::place_bodies;
 use msqs::catenary::LineProperties;
@@ -9,8 +9,8 @@ use msqs::deck::BodyId;
 use msqs::deck::{self, NodeKind};
 use msqs::element::{self, ElementOptions};
 use msqs::equilibrium::{Equilibrium, Solution};
-use msqs::farm::{self, Farm, FarmSpec, LineKind, Platform};
 use msqs::model::{EnvironmentSettings, System};
+use msqs::tools::farm::{self, Farm, FarmError, FarmSpec, Item, LineKind, NoSharedLines, Platform};
 use msqs::vessel::Pose;
 
 use crate::cli::msqs;
@@ -170,6 +170,7 @@ fn generated_decks_parse_with_the_counts_of_their_layout() {
 
 /// The horizontal tension each line puts on its Vessel end(s) at the deck's positions (a
 /// buoy at its `#` guess), from `element::solve` directly.
+#[allow(non_snake_case)] // H: the paper's horizontal tension
 fn vessel_H(sys: &System) -> Vec<(usize, f64)> {
     let mut out = Vec::new();
     for (i, e) in sys.elements.iter().enumerate() {
@@ -188,6 +189,7 @@ fn vessel_H(sys: &System) -> Vec<(usize, f64)> {
 }
 
 #[test]
+#[allow(non_snake_case)] // H: the paper's horizontal tension
 fn every_line_pulls_its_platform_with_the_anchor_lines_horizontal_tension() {
     for (shared, anchors, buoys) in [
         (true, false, false),
@@ -304,6 +306,7 @@ fn solve_moved(f: &Farm, moves: &[(usize, Pose)]) -> (System, Solution, Vec<Pose
 }
 
 #[test]
+#[allow(non_snake_case)] // H: the paper's horizontal tension
 fn every_body_balances_at_rest_in_the_3x3_farms() {
     for (shared, anchors, buoys) in [
         (true, false, false),
@@ -546,10 +549,12 @@ fn a_platform_deck_is_copied_per_body() {
         ..spec(1, 2, true, false, false)
     })
     .unwrap_err();
-    assert!(e.contains("no line"), "{e}");
+    assert!(matches!(e, FarmError::Platform(_)), "{e:?}");
+    assert!(e.to_string().contains("no line"), "{e}");
 }
 
 #[test]
+#[allow(non_snake_case)] // H: the paper's horizontal tension
 fn a_three_line_platform_shares_along_y_only_within_30_degrees() {
     // OC3's three lines (0, 120, 240 deg): +y and -y are 30 deg from 120 and 240, -x is 60
     // from both.
@@ -576,41 +581,66 @@ fn a_three_line_platform_shares_along_y_only_within_30_degrees() {
         b.platform_horizontal < 1e-6 * H && b.max_horizontal > 0.1 * H,
         "{b:?}"
     );
-    let e = farm::generate(&deck(1, 2)).unwrap_err();
+    let e = farm::generate(&deck(1, 2)).unwrap_err().to_string();
     assert!(e.contains("-x neighbour") && e.contains("60.0 deg"), "{e}");
     // Without the depth, the deck's `depth` anchors have none.
     let e = farm::generate(&FarmSpec {
         depth: None,
         ..deck(2, 1)
     })
-    .unwrap_err();
+    .unwrap_err()
+    .to_string();
     assert!(e.contains("depth"), "{e}");
 }
 
 #[test]
 fn bad_input_is_refused_with_the_numbers() {
-    let err = |s: FarmSpec| farm::generate(&s).unwrap_err();
-    assert!(err(spec(0, 3, false, false, false)).contains("at least 1 row"));
-    assert!(err(spec(3, 0, false, false, false)).contains("at least 1 row"));
+    // Every message names the farm's items in words, never a command-line option.
+    let err = |s: FarmSpec| {
+        let e = farm::generate(&s).unwrap_err();
+        assert!(!e.to_string().contains("--"), "{e}");
+        e
+    };
+    let text = |s: FarmSpec| err(s).to_string();
+    assert!(text(spec(0, 3, false, false, false)).contains("at least 1 row"));
+    assert_eq!(
+        err(spec(3, 0, false, false, false)),
+        FarmError::EmptyGrid { rows: 3, cols: 0 }
+    );
     for bad in [-5.0, 0.0, f64::NAN, f64::INFINITY] {
         let e = err(FarmSpec {
             spacing: Some(bad),
             ..spec(2, 2, true, false, false)
         });
-        assert!(e.contains("--spacing must be a positive"), "{e}");
+        assert!(
+            matches!(e, FarmError::NotPositive { item: Item::Spacing, value } if value.to_bits() == bad.to_bits()),
+            "{e:?}"
+        );
+        assert!(e.to_string().contains("spacing must be a positive"), "{e}");
     }
     let e = err(FarmSpec {
         depth: Some(-1.0),
         ..spec(2, 2, true, false, false)
     });
-    assert!(e.contains("--depth"), "{e}");
+    assert_eq!(
+        e,
+        FarmError::NotPositive {
+            item: Item::Depth,
+            value: -1.0
+        }
+    );
+    assert_eq!(e.item(), Some(Item::Depth));
     // A shared line that would sag onto the seabed: the largest spacing that works is named.
     let e = err(FarmSpec {
         spacing: Some(1500.0),
         ..spec(2, 2, true, false, false)
     });
+    assert_eq!(e.item(), Some(Item::Spacing));
+    let e = e.to_string();
     assert!(
-        e.contains("sags") && e.contains("largest spacing that keeps it clear is 1366.8 m"),
+        e.contains("sags")
+            && e.contains("largest spacing that keeps it clear is 1366.8 m")
+            && e.ends_with("(or add midspan buoys)"),
         "{e}"
     );
     // With buoys the same spacing works.
@@ -624,26 +654,38 @@ fn bad_input_is_refused_with_the_numbers() {
         .iter()
         .all(|z| z.clearance.is_none_or(|c| c > 25.0)));
     // Own lines that would cross, platforms that would overlap.
-    let e = err(FarmSpec {
+    let e = text(FarmSpec {
         spacing: Some(1000.0),
         ..spec(2, 2, false, false, false)
     });
     assert!(e.contains("anchor lines would cross"), "{e}");
-    let e = err(FarmSpec {
+    let e = text(FarmSpec {
         spacing: Some(10.0),
         ..spec(2, 2, true, false, false)
     });
     assert!(e.contains("at least 11.4 m"), "{e}");
-    let e = err(FarmSpec {
+    let e = text(FarmSpec {
         spacing: Some(10.0),
         ..spec(2, 2, false, true, false)
     });
     assert!(e.contains("inside the fairleads"), "{e}");
-    assert!(err(spec(2, 2, false, false, true)).contains("needs --shared"));
-    assert!(err(spec(2, 1, true, true, true)).contains("no shared lines"));
-    assert!(err(spec(101, 100, false, false, false)).contains("at most 10000"));
+    assert_eq!(
+        err(spec(2, 2, false, false, true)),
+        FarmError::BuoysWithoutSharedLines(NoSharedLines::NotAsked)
+    );
+    let e = err(spec(2, 1, true, true, true));
+    assert_eq!(
+        e,
+        FarmError::BuoysWithoutSharedLines(NoSharedLines::AnchorsAlongY)
+    );
+    assert!(e.to_string().contains("no shared lines"), "{e}");
+    assert_eq!(
+        err(spec(1, 1, true, false, true)),
+        FarmError::BuoysWithoutSharedLines(NoSharedLines::SinglePlatform)
+    );
+    assert!(text(spec(101, 100, false, false, false)).contains("at most 10000"));
     // A platform deck without fairleads.
-    let e = err(FarmSpec {
+    let e = text(FarmSpec {
         platform: Platform::Deck {
             name: "fig5.map".into(),
             text: std::fs::read_to_string(format!(
@@ -655,6 +697,76 @@ fn bad_input_is_refused_with_the_numbers() {
         ..spec(2, 2, false, false, false)
     });
     assert!(e.contains("Vessel node"), "{e}");
+}
+
+#[test]
+fn the_cli_names_its_options_in_farm_errors() {
+    let path = std::env::temp_dir().join(format!("msqs-farm-errors-{}.dat", std::process::id()));
+    let p = path.to_str().unwrap();
+    for (args, want) in [
+        (
+            &["--rows", "0", "--cols", "2"][..],
+            "a farm needs at least 1 row and 1 column, got --rows 0 --cols 2",
+        ),
+        (
+            &["--rows", "2", "--cols", "2", "--spacing", "-5"],
+            "--spacing must be a positive number of metres, got -5",
+        ),
+        (
+            &["--rows", "2", "--cols", "2", "--depth", "-1"],
+            "--depth must be a positive number of metres, got -1",
+        ),
+        (
+            &["--rows", "2", "--cols", "2", "--buoys"],
+            "--buoys puts a buoy on every shared line: it needs --shared",
+        ),
+        (
+            &["--rows", "1", "--cols", "1", "--shared", "--buoys"],
+            "--buoys: a single platform has no shared lines",
+        ),
+        (
+            &[
+                "--rows",
+                "2",
+                "--cols",
+                "1",
+                "--shared",
+                "--shared-anchors",
+                "--buoys",
+            ],
+            "(with --shared-anchors too, shared lines run along x only",
+        ),
+        (
+            &["--rows", "2", "--cols", "2", "--spacing", "1000"],
+            "--spacing 1000 m: neighbours that keep their own lines need at least twice the \
+             anchor radius, 1708 m, or their anchor lines would cross (share them with --shared \
+             or --shared-anchors, or widen the spacing)",
+        ),
+        (
+            &[
+                "--rows",
+                "2",
+                "--cols",
+                "2",
+                "--shared",
+                "--spacing",
+                "1500",
+            ],
+            "the largest spacing that keeps it clear is 1366.8 m (or add midspan buoys with \
+             --buoys)",
+        ),
+        (
+            &["--rows", "2", "--cols", "2", "--shared", "--depth", "100"],
+            "from the fairleads (pass --spacing to try one)",
+        ),
+    ] {
+        let mut all = vec!["farm"];
+        all.extend_from_slice(args);
+        all.extend_from_slice(&["-o", p]);
+        let (code, _, err) = msqs(&all);
+        assert_eq!(code, 2, "{args:?}: {err}");
+        assert!(err.contains(want), "{args:?}: missing '{want}' in\n{err}");
+    }
 }
 
 #[test]
@@ -815,6 +927,7 @@ spar  100  50  -10  2
         },
         ..spec(2, 2, false, false, false)
     })
-    .unwrap_err();
+    .unwrap_err()
+    .to_string();
     assert!(e.contains("expected one platform, found 3 bodies"), "{e}");
 }

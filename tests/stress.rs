@@ -1,7 +1,7 @@
 //! The stress generator: a short run verifies, and the checker catches wrong answers.
 
 use msqs::equilibrium::Equilibrium;
-use msqs::stress::{
+use msqs::tools::stress::{
     check, generate, run, run_scene, summarise, vertical_support_scan, Family, Outcome, Scene,
     Support,
 };
@@ -358,7 +358,7 @@ fn checker_catches_wrong_contact() {
 
 #[test]
 fn farm_scenes_move_several_bodies_each_on_its_own_and_verify() {
-    use msqs::stress::FARM_INDEX_BASE;
+    use msqs::tools::stress::FARM_INDEX_BASE;
     let (mut shared, mut buoys, mut anchors) = (0, 0, 0);
     for k in 0..40 {
         let scene = generate(2, FARM_INDEX_BASE + k);

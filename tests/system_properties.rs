@@ -501,7 +501,7 @@ fn fig8_warm_start_returns_the_cold_answer() {
 #[test]
 fn buoy_right_below_its_fairlead_converges() {
     use msqs::deck::NodeKind;
-    use msqs::stress::{check, generate};
+    use msqs::tools::stress::{check, generate};
     let mut system = generate(3, 4559).system;
     let depth = system.environment.depth;
     for k in 0..system.nodes.len() {

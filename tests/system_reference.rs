@@ -260,7 +260,7 @@ fn oc4_semisubmersible_at_zero_offset() {
 #[test]
 fn chain_of_1000_segments_equals_the_single_catenary_warm_and_cold() {
     let n = 1000;
-    let text = msqs::scenes::chain_deck(n);
+    let text = msqs::tools::scenes::chain_deck(n);
     let parsed = deck::parse(&text).expect("deck parses");
     let system = System::from_deck(
         &parsed.deck,

@@ -1,12 +1,15 @@
-//! `msqs farm --rows R --cols C [...] -o DECK`: writes an R x C farm deck (msqs::farm) and
-//! says what it made.
+//! `msqs farm --rows R --cols C [...] -o DECK`: writes an R x C farm deck
+//! (msqs::tools::farm) and says what it made.
 
 use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::Args;
-use msqs::farm::{self, FarmSpec, GridAxis, LineKind, Link, Platform, Summary};
 use msqs::numfmt::Eng;
+use msqs::tools::farm::{
+    self, FarmError, FarmSpec, GridAxis, Hint, Item, LineKind, Link, NoSharedLines, Platform,
+    Summary,
+};
 
 #[derive(Args)]
 pub struct FarmArgs {
@@ -70,6 +73,59 @@ fn command_line() -> String {
         .join(" ")
 }
 
+/// The option that sets a farm item.
+fn flag(item: Item) -> &'static str {
+    match item {
+        Item::Spacing => "--spacing",
+        Item::Depth => "--depth",
+    }
+}
+
+/// A hint with the options that follow it.
+fn hint(h: Hint) -> &'static str {
+    match h {
+        Hint::ShareOrWiden => "share them with --shared or --shared-anchors, or widen the spacing",
+        Hint::AddBuoys => "or add midspan buoys with --buoys",
+        Hint::GiveSpacing => "pass --spacing to try one",
+    }
+}
+
+/// The error in the command line's words: the options that set the items it names.
+pub fn message(e: &FarmError) -> String {
+    match e {
+        FarmError::EmptyGrid { rows, cols } => {
+            format!("a farm needs at least 1 row and 1 column, got --rows {rows} --cols {cols}")
+        }
+        FarmError::NotPositive { item, value } => format!(
+            "{} must be a positive number of metres, got {value}",
+            flag(*item)
+        ),
+        FarmError::BuoysWithoutSharedLines(why) => match why {
+            NoSharedLines::NotAsked => {
+                "--buoys puts a buoy on every shared line: it needs --shared".to_string()
+            }
+            NoSharedLines::SinglePlatform => {
+                "--buoys: a single platform has no shared lines".to_string()
+            }
+            NoSharedLines::AnchorsAlongY => "--buoys: this farm has no shared lines (with \
+                                             --shared-anchors too, shared lines run along x \
+                                             only: it needs at least 2 columns)"
+                .to_string(),
+        },
+        FarmError::Buoys(reason) => format!("--buoys: {reason}"),
+        FarmError::Spacing {
+            spacing,
+            reason,
+            hint: h,
+        } => {
+            let given = spacing.map_or(String::new(), |s| format!("--spacing {} m: ", Eng(s)));
+            let h = h.map_or(String::new(), |h| format!(" ({})", hint(h)));
+            format!("{given}{reason}{h}")
+        }
+        _ => e.to_string(),
+    }
+}
+
 pub fn run(args: &FarmArgs) -> Result<ExitCode, String> {
     let platform = match &args.platform {
         None => Platform::Oc3Spar,
@@ -95,7 +151,7 @@ pub fn run(args: &FarmArgs) -> Result<ExitCode, String> {
         depth: args.depth,
         command: Some(command_line()),
     };
-    let made = farm::generate(&spec)?;
+    let made = farm::generate(&spec).map_err(|e| message(&e))?;
     std::fs::write(&args.output, &made.deck)
         .map_err(|e| format!("cannot write {}: {e}", args.output.display()))?;
     if args.json {
@@ -127,6 +183,18 @@ fn link_words(link: Link, buoys: bool) -> &'static str {
 }
 
 fn print_summary(s: &Summary) {
+    print_counts(s);
+    print_sizing(s);
+    print_buoys(s);
+    print_balance(s);
+    for n in &s.notes {
+        outln!("note: {n}");
+    }
+}
+
+/// The farm's spacing, water, neighbours, and how many bodies, lines, anchors, buoys, nodes
+/// and elements it has.
+fn print_counts(s: &Summary) {
     outln!(
         "msqs farm: {} x {} platforms: {}",
         s.rows,
@@ -177,6 +245,10 @@ fn print_summary(s: &Summary) {
         s.connect_nodes
     );
     outln!("  elements       {}", s.elements);
+}
+
+/// The sizing table: every class of line at rest.
+fn print_sizing(s: &Summary) {
     outln!(
         "sizing at rest (H: horizontal tension on the platform; L as written, shown to 1e-6 m):"
     );
@@ -221,6 +293,10 @@ fn print_summary(s: &Summary) {
             opt(z.clearance)
         );
     }
+}
+
+/// Each axis's buoy.
+fn print_buoys(s: &Summary) {
     let mut seen = Vec::new();
     for z in &s.sizing {
         if let Some(b) = z.buoy {
@@ -239,6 +315,10 @@ fn print_summary(s: &Summary) {
             );
         }
     }
+}
+
+/// The balance of the bodies at rest, or why it was not estimated.
+fn print_balance(s: &Summary) {
     match &s.balance {
         Some(b) => {
             outln!(
@@ -258,8 +338,5 @@ fn print_summary(s: &Summary) {
             "balance at rest: not estimated (the platform has Connect nodes or solved lengths; \
              solve the deck)"
         ),
-    }
-    for n in &s.notes {
-        outln!("note: {n}");
     }
 }

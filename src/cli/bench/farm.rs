@@ -183,14 +183,16 @@ pub fn scene(rows: usize, cols: usize, buoys: bool) -> Result<FarmScene, String>
 
 /// The deck text of `msqs farm --rows R --cols C --shared [--buoys]`.
 pub fn farm_deck(rows: usize, cols: usize, buoys: bool) -> Result<String, String> {
-    let mut spec = msqs::farm::FarmSpec::new(rows, cols);
+    let mut spec = msqs::tools::farm::FarmSpec::new(rows, cols);
     spec.shared = true;
     spec.buoys = buoys;
     spec.command = Some(format!(
         "msqs farm --rows {rows} --cols {cols} --shared{} (msqs bench)",
         if buoys { " --buoys" } else { "" }
     ));
-    Ok(msqs::farm::generate(&spec)?.deck)
+    msqs::tools::farm::generate(&spec)
+        .map(|farm| farm.deck)
+        .map_err(|e| crate::cli::farm::message(&e))
 }
 
 /// MoorPy's times on a farm deck (benches/moorpy_farm.py), if a Python with MoorPy is at hand.

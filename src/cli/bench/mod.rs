@@ -499,9 +499,12 @@ fn report(
 pub fn run(args: &BenchArgs) -> Result<ExitCode, String> {
     if let Some(dir) = &args.decks {
         std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
-        let mut written = vec![("spread12.map".to_string(), msqs::scenes::spread12_deck())];
+        let mut written = vec![(
+            "spread12.map".to_string(),
+            msqs::tools::scenes::spread12_deck(),
+        )];
         for n in [10, 100, 1000] {
-            written.push((format!("chain{n}.map"), msqs::scenes::chain_deck(n)));
+            written.push((format!("chain{n}.map"), msqs::tools::scenes::chain_deck(n)));
         }
         for (name, text) in written {
             let path = dir.join(&name);

@@ -5,7 +5,7 @@
 
 use msqs::deck;
 use msqs::model::{EnvironmentSettings, System};
-use msqs::scenes::{chain_deck, spread12_deck};
+use msqs::tools::scenes::{chain_deck, spread12_deck};
 
 /// One system to time, with the nodes a warm step moves.
 pub struct Scene {
