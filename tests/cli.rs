@@ -445,7 +445,8 @@ fn element_takes_negative_numbers_with_exponents() {
     assert!(serde_json::from_str::<Value>(&out).is_ok(), "{out}");
 }
 
-/// Runs msqs under a 3 GB address-space limit (`ulimit -v`), as the issue asks.
+/// Runs msqs under a 3 GB address-space limit (`ulimit -v`): an input over the caps must be
+/// refused before it allocates that much.
 fn msqs_limited(args: &[&str]) -> (i32, String, String, f64) {
     let t0 = std::time::Instant::now();
     let out = Command::new("sh")

@@ -1,4 +1,4 @@
-//! No false failures (issue 11): node-seabed contact and the globally convergent outer solve.
+//! No false failures: node-seabed contact and the globally convergent outer solve.
 //!
 //! - A clump weight at low tension rests on the seabed: its reaction is the clump's net weight
 //!   minus the lines' vertical pull, computed here from the element end forces.
@@ -7,7 +7,6 @@
 //!   the nylon lengths a near-null direction), the pseudo-transient fallback does.
 //!
 //! (The stiffness with resting nodes against central differences is in tests/stiffness.rs.)
-#![allow(non_snake_case)]
 
 use msqs::deck;
 use msqs::equilibrium::{Equilibrium, Solution, SolveError};
@@ -42,6 +41,7 @@ fn clump_deck_with(option: &str) -> String {
 
 /// The clump deck with the upper lines `L` m long (330 in the deck: they lie on the seabed
 /// from the clump; 306: they leave the clump upwards and carry part of its weight).
+#[allow(non_snake_case)] // L: the paper's unstretched length
 fn clump_deck_with_upper_lines(L: f64) -> String {
     let text = deck_text("clump_on_seabed.map");
     let changed = text.replace("chain 330", &format!("chain {L}"));
@@ -50,12 +50,14 @@ fn clump_deck_with_upper_lines(L: f64) -> String {
 }
 
 #[test]
+#[allow(non_snake_case)] // L: the paper's unstretched length
 fn clump_on_the_seabed_rests_with_its_net_weight_less_the_lines_pull() {
     for L in [330.0, 306.0] {
         clump_rests(&clump_deck_with_upper_lines(L), L == 306.0);
     }
 }
 
+#[allow(non_snake_case)] // R: the seabed reaction
 fn clump_rests(text: &str, pulled_up: bool) {
     let system = system(text);
     let s = Equilibrium::new(system.clone()).solve().expect("solves");
@@ -123,7 +125,7 @@ fn clump_rests(text: &str, pulled_up: bool) {
 }
 
 #[test]
-fn no_node_contact_gives_todays_answer_no_equilibrium_off_the_seabed() {
+fn no_node_contact_finds_no_equilibrium_off_the_seabed() {
     for option in ["no_node_contact", "no_node_contact 2 5 8"] {
         let err = solve(&clump_deck_with(option)).expect_err("no contact: no equilibrium");
         let message = err.to_string();
@@ -170,14 +172,14 @@ fn node2(text: &str) -> [f64; 3] {
 
 #[test]
 fn fig4_with_a_light_steel_line_solves_from_the_decks_guesses() {
-    // The issue's independent solution of the 1025 kg/m^3 variant (msqs from a guess near it,
-    // residual 9e-14).
+    // An independent solution of the 1025 kg/m^3 variant (msqs from a guess near it, residual
+    // 9e-14).
     let p = node2(&fig4_with_steel(1025.0));
     let given = [64.29830, 0.0, -50.22629];
     for k in 0..3 {
         assert!(
             (p[k] - given[k]).abs() <= 1e-3,
-            "1025 kg/m^3: node 2 at {p:?}, the issue has {given:?}"
+            "1025 kg/m^3: node 2 at {p:?}, the independent solution at {given:?}"
         );
     }
     // All three variants: the same answer as Newton from a guess next to it.
@@ -204,6 +206,7 @@ fn fig4_with_a_light_steel_line_solves_from_the_decks_guesses() {
 }
 
 #[test]
+#[allow(non_snake_case)] // R: the seabed reaction
 fn solve_json_reports_each_node_on_the_seabed_and_its_reaction() {
     let deck = format!(
         "{}/tests/data/decks/clump_on_seabed.map",

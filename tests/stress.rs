@@ -87,8 +87,8 @@ fn clumps_rest_on_the_seabed_and_only_sinking_buoys_are_rejected() {
     );
 }
 
-/// Formerly rejected clump scenes (seed 1: 10, 22, 34 at its second offset) solve with clumps
-/// resting on the seabed, and the reaction agrees with an independent formulation: the clumps
+/// Clump scenes whose clumps come to rest on the seabed (seed 1: 10, 22, 34 at its second
+/// offset; without node-seabed contact they have no equilibrium) solve, and the reaction agrees with an independent formulation: the clumps
 /// pinned at z = -depth (z no longer solved, the vertical force that holds them there a
 /// reaction) where the line to the vessel is fully suspended, so that contact does not matter.
 #[test]
@@ -186,7 +186,7 @@ fn sinking_buoys_are_rejected_for_a_reason_the_height_scan_confirms() {
 
 /// The solver does not converge where no equilibrium exists (seed 1, scene 287), and the
 /// scan finds what holds a buoy down just above the seabed: 1.9488e3 N (within 0.1 %; the
-/// pull the solver used to report with the buoy driven onto the seabed).
+/// pull on the buoy when it is driven onto the seabed).
 #[test]
 fn a_sinking_buoy_fails_to_solve_and_the_scan_finds_its_pull() {
     let scene = generate(1, 287);
@@ -205,10 +205,10 @@ fn a_sinking_buoy_fails_to_solve_and_the_scan_finds_its_pull() {
     }
 }
 
-/// Formerly failing spread-buoy scenes that do have an equilibrium (seed 3: 4559, 7955): on a
-/// ramp a buoy ends right below its vessel (l = 0: the line up to the vessel folded, the line
-/// to the anchor slack, no lateral stiffness at the buoy), and the singular Jacobian used to
-/// stop the solve.
+/// Spread-buoy scenes that do have an equilibrium where the outer Jacobian is singular (seed 3:
+/// 4559, 7955): on a ramp a buoy ends right below its vessel (l = 0: the line up to the vessel
+/// folded, the line to the anchor slack, no lateral stiffness at the buoy), and the solve
+/// still converges.
 #[test]
 fn buoys_right_below_their_vessel_verify() {
     for index in [4559, 7955] {

@@ -2,10 +2,12 @@
 //!
 //! [`ModelDescription`] is a plain-data model of the subset of
 //! `fmi2ModelDescription.xsd` that msqs uses. The packaging tool fills one in
-//! and writes it with [`ModelDescription::to_xml`]; tests and the FMU itself
-//! (to check the GUID it was instantiated with) read it back with
-//! [`ModelDescription::from_xml`]. [`ModelDescription::validate`] checks the
-//! rules of the FMI 2.0 standard that the schema alone does not express.
+//! and writes it with [`ModelDescription::to_xml`]; tests read it back with
+//! [`ModelDescription::from_xml`]. The FMU itself never reads the XML: at
+//! `fmi2Instantiate` it rebuilds the variable table from its resources (the deck
+//! and the build options) and compares that table's GUID with the one the
+//! master passes in. [`ModelDescription::validate`] checks the rules of the FMI
+//! 2.0 standard that the schema alone does not express.
 //!
 //! What is written follows the element order fixed by the XSD:
 //! `fmiModelDescription` holds `CoSimulation`, `UnitDefinitions?`,

@@ -1,5 +1,4 @@
 //! `msqs element`: one catenary line, or every case of a file.
-#![allow(non_snake_case)]
 
 use std::process::ExitCode;
 

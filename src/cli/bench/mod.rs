@@ -36,7 +36,8 @@ pub struct BenchArgs {
     farms: bool,
 }
 
-/// The targets of issue 6, at the default tolerances.
+/// The warm-step time each scene should meet at the default tolerances [us]; the headline
+/// table says met or missed.
 const TARGETS: [(&str, f64); 3] = [
     ("OC3 Hywind", 0.3),
     ("Fig. 8", 20.0),
@@ -59,8 +60,8 @@ fn command_line(args: &BenchArgs) -> String {
     c
 }
 
-/// The targets of issue 14 for the 10 x 10 farm with shared lines [us]: warm step without and
-/// with buoys, coupled stiffness.
+/// The times the 10 x 10 farm with shared lines should meet [us]: warm step without and with
+/// buoys, coupled stiffness; the farms section says met or missed.
 const FARM_TARGETS: (f64, f64, f64) = (100.0, 500.0, 2000.0);
 
 /// The farms section: the table, the targets, MoorPy on 3 x 3.
@@ -69,6 +70,15 @@ fn farms_section(
     moorpy: &Option<MoorPyComparison>,
     out: &mut String,
 ) {
+    farms_table(results, out);
+    farm_targets(results, out);
+    if let Some((ours, theirs)) = moorpy {
+        moorpy_table(ours, theirs, out);
+    }
+}
+
+/// The farms' table: its method, then a row per farm.
+fn farms_table(results: &[farm::FarmResult], out: &mut String) {
     out.push_str(&format!(
         "\n## Farms\n\nR x C platforms from `msqs farm --rows R --cols C --shared [--buoys]` \
          (OC3-like spars with four lines, shared lines between neighbours sized to balance at \
@@ -116,6 +126,10 @@ fn farms_section(
             r.cold_iterations
         ));
     }
+}
+
+/// The 10 x 10 farms against their targets, if they were measured.
+fn farm_targets(results: &[farm::FarmResult], out: &mut String) {
     let ten = |buoys: bool| {
         results
             .iter()
@@ -143,33 +157,39 @@ fn farms_section(
             verdict(buoys.stiffness.median, stiffness)
         ));
     }
-    if let Some((ours, theirs)) = moorpy {
-        match theirs {
-            Ok(p) => out.push_str(&format!(
-                "\n**MoorPy {} on the 3 x 3 farm with shared lines** (same run, \
-                 `benches/moorpy_farm.py`: the deck built in MoorPy by \
-                 tests/python/moorpy_bodies.py, line tolerance 1e-9 m; its body loads at rest \
-                 differ from msqs's by {} of the largest force and {} of the largest moment):\n\n\
-                 | 3 x 3, shared lines | msqs [us] | MoorPy [us] | MoorPy / msqs |\n\
-                 |---|---:|---:|---:|\n\
-                 | warm step (every body {} m, out and back) | {} | {} | {:.0} |\n\
-                 | coupled stiffness (MoorPy: getCoupledStiffnessA) | {} | {} | {:.0} |\n",
-                p.version,
-                sci(p.load_difference.0),
-                sci(p.load_difference.1),
-                farm::FARM_MOVE,
-                us(ours.warm.median),
-                us(p.warm_us),
-                p.warm_us / ours.warm.median,
-                us(ours.stiffness.median),
-                us(p.stiffness_us),
-                p.stiffness_us / ours.stiffness.median
-            )),
-            Err(why) => out.push_str(&format!(
-                "\nMoorPy on the 3 x 3 farm: not measured ({why}; set MSQS_PYTHON to a python \
-                 with moorpy 1.3.0, or run `./run-tests` once to make .venv).\n"
-            )),
-        }
+}
+
+/// msqs against MoorPy on the 3 x 3 farm, or why MoorPy was not measured.
+fn moorpy_table(
+    ours: &farm::FarmResult,
+    theirs: &Result<farm::MoorPyResult, String>,
+    out: &mut String,
+) {
+    match theirs {
+        Ok(p) => out.push_str(&format!(
+            "\n**MoorPy {} on the 3 x 3 farm with shared lines** (same run, \
+             `benches/moorpy_farm.py`: the deck built in MoorPy by \
+             tests/python/moorpy_bodies.py, line tolerance 1e-9 m; its body loads at rest \
+             differ from msqs's by {} of the largest force and {} of the largest moment):\n\n\
+             | 3 x 3, shared lines | msqs [us] | MoorPy [us] | MoorPy / msqs |\n\
+             |---|---:|---:|---:|\n\
+             | warm step (every body {} m, out and back) | {} | {} | {:.0} |\n\
+             | coupled stiffness (MoorPy: getCoupledStiffnessA) | {} | {} | {:.0} |\n",
+            p.version,
+            sci(p.load_difference.0),
+            sci(p.load_difference.1),
+            farm::FARM_MOVE,
+            us(ours.warm.median),
+            us(p.warm_us),
+            p.warm_us / ours.warm.median,
+            us(ours.stiffness.median),
+            us(p.stiffness_us),
+            p.stiffness_us / ours.stiffness.median
+        )),
+        Err(why) => out.push_str(&format!(
+            "\nMoorPy on the 3 x 3 farm: not measured ({why}; set MSQS_PYTHON to a python \
+             with moorpy 1.3.0, or run `./run-tests` once to make .venv).\n"
+        )),
     }
 }
 
@@ -213,7 +233,7 @@ fn machine() -> String {
     )
 }
 
-/// Today's date (UTC) from the system clock, as YYYY-MM-DD.
+/// The date (UTC) from the system clock, as YYYY-MM-DD.
 fn today() -> String {
     let secs = std::time::SystemTime::now()
         .duration_since(std::time::UNIX_EPOCH)

@@ -1,7 +1,6 @@
 //! The benchmark's scenes: the paper's Figs. 4, 5 and 8, OpenFAST's OC3 and OC4 decks (the
 //! copies in tests/data/decks, compiled in), a 12-line spread with clump weights and buoys, and
 //! chains of N segments whose exact answer is the single elastic catenary.
-#![allow(non_snake_case)]
 
 use msqs::deck;
 use msqs::model::{EnvironmentSettings, System};
@@ -19,6 +18,7 @@ pub struct Scene {
 }
 
 /// A chain of segments from an anchor to a fairlead, equal to one catenary of length `L`.
+#[allow(non_snake_case)] // L: the paper's unstretched length
 pub struct Chain {
     pub first: usize,
     pub last: usize,

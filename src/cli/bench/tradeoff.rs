@@ -1,7 +1,6 @@
 //! Run time against error: each scene solved cold and warm at solver tolerances 1e-4 ...
 //! 1e-12 (and at the defaults), the error measured against a reference solved at 1e-14 (and,
 //! for the chains, against the exact single catenary).
-#![allow(non_snake_case)]
 
 use msqs::catenary::LineProperties;
 use msqs::element::{self, ElementOptions};

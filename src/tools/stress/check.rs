@@ -115,8 +115,8 @@ fn check_nodes(system: &System, solution: &Solution, c: &mut Check) -> bool {
                 ));
             }
         }
-        for k in 0..3 {
-            if !node.iterated[k] && p[k] != node.position[k] && node.kind != NodeKind::Vessel {
+        for (k, &pk) in p.iter().enumerate() {
+            if !node.iterated[k] && pk != node.position[k] && node.kind != NodeKind::Vessel {
                 c.problems
                     .push(format!("node {}: a fixed coordinate moved", node.id));
             }
