@@ -8,6 +8,7 @@ use crate::numfmt::Eng;
 use super::error::FarmError;
 use super::layout::Layout;
 use super::out::{OutDeck, OutLine, OutNode};
+use super::rest;
 use super::written::{num, r6};
 use super::{
     BodyInfo, Farm, GridAxis, LineKind, Link, Sizing, Summary, BUOY_LIFT_FRACTION,
@@ -191,20 +192,15 @@ impl Layout<'_> {
             }
             let (s, f) = pl.simple_at_rest(i)?;
             sizing.push(Sizing {
-                kind: LineKind::Platform,
-                axis: None,
-                platform_line: pl.deck.lines[i].id,
                 count,
-                span: s.l,
-                h: s.h,
-                length: pl.props[i].L,
                 H: f[0].hypot(f[1]),
-                target_H: f[0].hypot(f[1]),
-                fairlead_tension: s.solution.fairlead_tension(),
-                lowest_z: None,
-                sag: None,
-                clearance: None,
-                buoy: None,
+                ..rest::sizing(
+                    LineKind::Platform,
+                    None,
+                    pl.deck.lines[i].id,
+                    &s,
+                    f[0].hypot(f[1]),
+                )
             });
         }
         Ok(sizing)

@@ -4,11 +4,12 @@
 
 use crate::catenary::LineProperties;
 use crate::deck::{self, Deck, NodeKind, Value};
+use crate::equilibrium::ElementState;
 use crate::model::{Environment, EnvironmentSettings, System};
 use crate::numfmt::Eng;
 
 use super::error::FarmError;
-use super::rest::{at_rest, AtRest};
+use super::rest::at_rest;
 use super::{Platform, DIRECTION_NAMES, MAX_MATCH_ANGLE_DEG, OC3_DEPTH, OC3_FOUR_LINE_SPAR};
 
 /// The platform's mooring, read and resolved.
@@ -204,7 +205,7 @@ impl PlatformModel {
     }
 
     /// The rest state of a simple line `i` and the force on its Vessel end [N].
-    pub fn simple_at_rest(&self, i: usize) -> Result<(AtRest, [f64; 3]), FarmError> {
+    pub fn simple_at_rest(&self, i: usize) -> Result<(ElementState, [f64; 3]), FarmError> {
         let line = &self.deck.lines[i];
         let s = at_rest(
             self.positions[line.anchor],

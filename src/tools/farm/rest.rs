@@ -4,41 +4,19 @@
 
 use crate::catenary::{profile_point, LineProperties};
 use crate::element::{self, ElementOptions, ElementSolution};
+use crate::equilibrium::ElementState;
 use crate::numfmt::Eng;
 
 use super::error::FarmError;
 use super::written::r9;
-
-/// A line's state at rest between two known positions.
-pub(super) struct AtRest {
-    pub solution: ElementSolution,
-    /// Horizontal and vertical span from the anchor end to the fairlead end [m].
-    pub l: f64,
-    pub h: f64,
-    /// Unit plan direction from the anchor end to the fairlead end.
-    pub direction: [f64; 2],
-}
-
-impl AtRest {
-    /// The line's force on its fairlead end [N].
-    pub fn fairlead_force(&self) -> [f64; 3] {
-        let s = &self.solution;
-        [-s.H * self.direction[0], -s.H * self.direction[1], -s.V]
-    }
-
-    /// The line's force on its anchor end [N].
-    pub fn anchor_force(&self) -> [f64; 3] {
-        let s = &self.solution;
-        [s.HA * self.direction[0], s.HA * self.direction[1], s.VA]
-    }
-}
+use super::{GridAxis, LineKind, Sizing};
 
 /// Solves one line between `anchor` and `fairlead` (positions) [m].
 pub(super) fn at_rest(
     anchor: [f64; 3],
     fairlead: [f64; 3],
     p: &LineProperties,
-) -> Result<AtRest, FarmError> {
+) -> Result<ElementState, FarmError> {
     let (dx, dy) = (fairlead[0] - anchor[0], fairlead[1] - anchor[1]);
     let l = dx.hypot(dy);
     let h = fairlead[2] - anchor[2];
@@ -55,12 +33,42 @@ pub(super) fn at_rest(
             Eng(h)
         ))
     })?;
-    Ok(AtRest {
-        solution,
+    Ok(ElementState {
         l,
         h,
         direction,
+        L: p.L,
+        solution,
     })
+}
+
+/// The sizing of a line of `kind` (along `axis`, for platform line `platform_line`) in its
+/// rest state `s`, sized for horizontal tension `target` [N]: its length and H from the state,
+/// its fairlead tension, and no lowest point, sag, clearance or buoy (a line that hangs free
+/// sets those).
+pub(super) fn sizing(
+    kind: LineKind,
+    axis: Option<GridAxis>,
+    platform_line: usize,
+    s: &ElementState,
+    target: f64,
+) -> Sizing {
+    Sizing {
+        kind,
+        axis,
+        platform_line,
+        count: 0,
+        span: s.l,
+        h: s.h,
+        length: s.L,
+        H: s.solution.H,
+        target_H: target,
+        fairlead_tension: s.solution.fairlead_tension(),
+        lowest_z: None,
+        sag: None,
+        clearance: None,
+        buoy: None,
+    }
 }
 
 /// The unstretched length at which the line over (l, h) pulls its fairlead with horizontal
@@ -87,39 +95,33 @@ pub(super) fn size_length(
     if chord <= 0.0 {
         return Err(FarmError::Line(format!("{what}: its ends coincide")));
     }
-    // Bracket: H(lo) > target > H(hi).
+    // Bracket: H(lo) > target > H(hi), stepping away from the chord by 1e-3 2^k of it.
+    let beyond = |L: f64, than: &str| {
+        FarmError::Line(format!(
+            "{what}: even a line of {} m over a span of {} m (h = {} m) pulls with {than} than \
+             H = {} N",
+            Eng(L),
+            Eng(l),
+            Eng(h),
+            Eng(target)
+        ))
+    };
     let mut lo = chord;
-    let mut k = 0;
-    while solve_at(lo)?.H <= target {
-        k += 1;
-        lo = chord * (1.0 - 1e-3 * 2f64.powi(k));
-        if k > 9 {
-            return Err(FarmError::Line(format!(
-                "{what}: even a line of {} m over a span of {} m (h = {} m) pulls with less \
-                 than H = {} N",
-                Eng(lo),
-                Eng(l),
-                Eng(h),
-                Eng(target)
-            )));
-        }
-    }
+    step_while(
+        &mut lo,
+        |k| chord * (1.0 - 1e-3 * 2f64.powi(k)),
+        9,
+        |L| Ok(solve_at(L)?.H <= target),
+        |L| beyond(L, "less"),
+    )?;
     let mut hi = chord * 1.001;
-    k = 0;
-    while solve_at(hi)?.H >= target {
-        k += 1;
-        hi = chord * (1.0 + 1e-3 * 2f64.powi(k));
-        if k > 14 {
-            return Err(FarmError::Line(format!(
-                "{what}: even a line of {} m over a span of {} m (h = {} m) pulls with more \
-                 than H = {} N",
-                Eng(hi),
-                Eng(l),
-                Eng(h),
-                Eng(target)
-            )));
-        }
-    }
+    step_while(
+        &mut hi,
+        |k| chord * (1.0 + 1e-3 * 2f64.powi(k)),
+        14,
+        |L| Ok(solve_at(L)?.H >= target),
+        |L| beyond(L, "more"),
+    )?;
     for _ in 0..200 {
         let mid = 0.5 * (lo + hi);
         if mid <= lo || mid >= hi {
@@ -135,8 +137,28 @@ pub(super) fn size_length(
     Ok((L, solve_at(L)?))
 }
 
+/// Moves `x` to `next(k)`, k = 1, 2, ..., while `go_on(x)`; after `max_k` steps, the error
+/// `fail(x)`.
+fn step_while(
+    x: &mut f64,
+    next: impl Fn(i32) -> f64,
+    max_k: i32,
+    mut go_on: impl FnMut(f64) -> Result<bool, FarmError>,
+    fail: impl Fn(f64) -> FarmError,
+) -> Result<(), FarmError> {
+    let mut k = 0;
+    while go_on(*x)? {
+        k += 1;
+        *x = next(k);
+        if k > max_k {
+            return Err(fail(*x));
+        }
+    }
+    Ok(())
+}
+
 /// The lowest point of a line hanging free from its anchor end at height `z_anchor` [m].
-pub(super) fn lowest_z(z_anchor: f64, s: &AtRest, p: &LineProperties) -> f64 {
+pub(super) fn lowest_z(z_anchor: f64, s: &ElementState, p: &LineProperties) -> f64 {
     let sol = &s.solution;
     let ends = z_anchor.min(z_anchor + s.h);
     if p.W <= 0.0 {

@@ -9,7 +9,7 @@ use crate::numfmt::Eng;
 
 use super::error::FarmError;
 use super::layout::Layout;
-use super::rest::{at_rest, lowest_z, size_length};
+use super::rest::{at_rest, lowest_z, size_length, sizing};
 use super::written::r6;
 use super::{
     Buoy, GridAxis, LineKind, Sizing, BUOY_LIFT_FRACTION, BUOY_MASS_FRACTION,
@@ -129,16 +129,7 @@ impl Layout<'_> {
         let p = LineProperties { L, ..e.props };
         let s = at_rest(pa, pb, &p)?;
         let low = lowest_z(pa[2], &s, &p);
-        let sizing = Sizing {
-            kind: LineKind::Shared,
-            axis: Some(e.axis),
-            platform_line: e.ids.0,
-            count: 0,
-            span: s.l,
-            h: s.h,
-            length: L,
-            H: s.solution.H,
-            target_H: e.target,
+        let sized = Sizing {
             fairlead_tension: s
                 .solution
                 .fairlead_tension()
@@ -146,10 +137,10 @@ impl Layout<'_> {
             lowest_z: Some(low),
             sag: Some(pa[2].min(pb[2]) - low),
             clearance: Some(low + depth),
-            buoy: None,
+            ..sizing(LineKind::Shared, Some(e.axis), e.ids.0, &s, e.target)
         };
         Ok(SharedSized {
-            parts: vec![sizing],
+            parts: vec![sized],
             buoy: None,
             clearance: low + depth,
             drop: e.drop,
@@ -200,20 +191,11 @@ impl Layout<'_> {
             let low = lowest_z(z_b, &s, &p);
             clearance = clearance.min(low + depth);
             parts.push(Sizing {
-                kind: LineKind::BuoyHalf,
-                axis: Some(e.axis),
-                platform_line: line_id,
-                count: 0,
-                span: s.l,
-                h: s.h,
-                length: L,
-                H: s.solution.H,
-                target_H: e.target,
-                fairlead_tension: s.solution.fairlead_tension(),
                 lowest_z: Some(low),
                 sag: Some(z_f.min(z_b) - low),
                 clearance: Some(low + depth),
                 buoy: Some(info),
+                ..sizing(LineKind::BuoyHalf, Some(e.axis), line_id, &s, e.target)
             });
         }
         Ok(SharedSized {
@@ -325,22 +307,13 @@ impl Layout<'_> {
             );
             let (L, _) = size_length(l, fair[2] - anchor[2], &props, target, &what)?;
             let s = at_rest(anchor, fair, &LineProperties { L, ..props })?;
-            out.push(Sizing {
-                kind: LineKind::SharedAnchor,
-                axis: Some(axis),
-                platform_line: pl.deck.lines[i].id,
-                count: 0,
-                span: s.l,
-                h: s.h,
-                length: L,
-                H: s.solution.H,
-                target_H: target,
-                fairlead_tension: s.solution.fairlead_tension(),
-                lowest_z: None,
-                sag: None,
-                clearance: None,
-                buoy: None,
-            });
+            out.push(sizing(
+                LineKind::SharedAnchor,
+                Some(axis),
+                pl.deck.lines[i].id,
+                &s,
+                target,
+            ));
         }
         let b = out.pop().unwrap();
         let a = out.pop().unwrap();

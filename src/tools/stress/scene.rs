@@ -29,8 +29,8 @@ pub enum Family {
 }
 
 /// Scene `index` below this belongs to the single-system family `index % 12`; farm scene k
-/// has index `FARM_INDEX_BASE + k` (so that adding the farms kept every earlier scene's
-/// index).
+/// has index `FARM_INDEX_BASE + k`, apart from that cycle, so that the number of farm scenes
+/// in a run never changes another scene's index.
 pub const FARM_INDEX_BASE: usize = 1_000_000_000;
 
 /// The families that share the index cycle below [`FARM_INDEX_BASE`].
