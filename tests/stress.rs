@@ -2,8 +2,8 @@
 
 use msqs::equilibrium::Equilibrium;
 use msqs::tools::stress::{
-    check, generate, run, run_scene, summarise, vertical_support_scan, Family, Outcome, Scene,
-    Support,
+    check, generate, no_equilibrium, run, run_scene, summarise, vertical_support_scan, Family,
+    Outcome, ScanError, Scene, Support,
 };
 
 /// The failed scenes of a run, one line each with what re-runs them.
@@ -215,6 +215,42 @@ fn buoys_right_below_their_vessel_verify() {
         let r = run_scene(&generate(3, index));
         assert_eq!(r.outcome, Outcome::Verified, "scene {index}: {:?}", r.log);
     }
+}
+
+/// The height scan says why it shows no missing equilibrium: no fairlead above the seabed to
+/// scan up to, or (a clump scene, whose clumps are not buoys) the force that holds each Connect
+/// node at every height, none of them a buoy pulled down everywhere.
+#[test]
+fn the_height_scan_says_why_it_finds_nothing() {
+    let scene = generate(1, 10);
+    assert_eq!(scene.family, Family::SpreadClump);
+    let positions = vessel_positions(&scene, 0);
+    let depth = scene.system.environment.depth;
+    let sunk: Vec<_> = positions
+        .iter()
+        .map(|&(v, p)| (v, [p[0], p[1], -2.0 * depth]))
+        .collect();
+    assert_eq!(
+        no_equilibrium(&scene.system, &sunk),
+        Err(ScanError::NoFairleadAbove)
+    );
+    let e = no_equilibrium(&scene.system, &positions).expect_err("clumps are not buoys");
+    let ScanError::NoBuoyWithoutEquilibrium { forces } = &e else {
+        panic!("{e:?}")
+    };
+    let connect = scene
+        .system
+        .nodes
+        .iter()
+        .filter(|n| n.kind == msqs::deck::NodeKind::Connect)
+        .count();
+    assert!(forces.len() > 10, "{forces:?}");
+    assert!(forces.iter().all(|(_, f)| f.len() == connect), "{forces:?}");
+    assert!(
+        e.to_string()
+            .starts_with("the height scan finds no buoy without an equilibrium"),
+        "{e}"
+    );
 }
 
 #[test]

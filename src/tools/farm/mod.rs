@@ -5,8 +5,9 @@
 //! `r C + c + 1` (row r from the lowest y, column c from the lowest x, row-major) has its
 //! reference point at its platform's centre, z = 0 (or at the z of the body of a platform deck
 //! with a BODIES section, whose reference point is put above the origin). Every platform is a
-//! copy of one platform's mooring (the built-in OC3-like spar with four lines at 0, 90, 180 and 270 degrees, or the
-//! lines of a one-body deck) translated to its place. Between grid neighbours:
+//! copy of one platform's mooring (the built-in OC3-like spar with four lines at 0, 90, 180
+//! and 270 degrees, or the lines of a one-body deck) translated to its place. Between grid
+//! neighbours:
 //!
 //! - no option: each platform keeps all its lines (the spacing must then keep the anchor
 //!   circles apart);
