@@ -133,7 +133,7 @@ pub struct Balance {
     pub platform_vertical: f64,
 }
 
-/// What [`generate`] made.
+/// What [`generate`](super::generate) made.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Summary {
     pub rows: usize,

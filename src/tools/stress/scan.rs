@@ -127,8 +127,8 @@ pub struct Support {
 
 /// The vertical force that would hold each Connect node at each of `heights` above the
 /// seabed [m] (ascending), at the given vessel positions: every Connect node pinned at that
-/// height (see [`pin_nodes`]) and the rest solved, each height warm-started from the last
-/// one solved, each solution verified by [`check`]. Per height, one [`Support`] per Connect
+/// height (its z held, its vertical balance dropped: `pin_nodes`) and the rest solved, each
+/// height warm-started from the last one solved, each solution verified by [`check`]. Per height, one [`Support`] per Connect
 /// node in node order, or why that height's solve failed or did not verify. A node with its
 /// z free settles off the seabed where this force is zero, so a node whose force is positive
 /// at every height from the seabed to the fairleads has no equilibrium off the seabed:
