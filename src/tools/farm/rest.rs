@@ -1,6 +1,5 @@
 //! One line at rest between two known positions (an element solve), and the sizing of a new
 //! line's unstretched length to a target horizontal tension.
-#![allow(non_snake_case)] // L, H, V, VA, W: the paper's symbols
 
 use crate::catenary::{profile_point, LineProperties};
 use crate::element::{self, ElementOptions, ElementSolution};
@@ -73,6 +72,7 @@ pub(super) fn sizing(
 
 /// The unstretched length at which the line over (l, h) pulls its fairlead with horizontal
 /// tension `target` [N]: bisection on L (H falls as L grows), then rounded as written (r9).
+#[allow(non_snake_case)] // L: the paper's unstretched length
 pub(super) fn size_length(
     l: f64,
     h: f64,

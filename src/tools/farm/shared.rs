@@ -1,7 +1,6 @@
 //! Sizing the lines that join neighbours: a shared line from fairlead to fairlead (with or
 //! without a midspan buoy) and the two lines to a shared anchor, each to the horizontal
 //! tension at rest of the platform line it replaces.
-#![allow(non_snake_case)] // L, VA, W: the paper's symbols
 
 use crate::catenary::LineProperties;
 use crate::element::ElementSolution;
@@ -49,6 +48,7 @@ struct SharedEnds {
 /// A midspan buoy sized for a shared line of span `l` [m] and weight `W` [N/m] in water of
 /// density `rho` [kg/m^3] under gravity `g` [m/s^2]: net lift [`BUOY_LIFT_FRACTION`] of the
 /// span's line weight, volume rounded up to 0.1 m^3, mass [`BUOY_MASS_FRACTION`] rho B.
+#[allow(non_snake_case)] // W: the paper's submerged weight per length
 fn buoy_for(l: f64, W: f64, rho: f64, g: f64) -> (f64, f64, f64) {
     let wanted = BUOY_LIFT_FRACTION * W.max(0.0) * l;
     let volume = (wanted / ((1.0 - BUOY_MASS_FRACTION) * rho * g) * 10.0).ceil() / 10.0;
@@ -122,6 +122,7 @@ impl Layout<'_> {
     }
 
     /// One element from fairlead to fairlead.
+    #[allow(non_snake_case)] // L: the paper's unstretched length
     fn size_plain(&self, e: &SharedEnds) -> Result<SharedSized, FarmError> {
         let depth = self.depth();
         let (pa, pb) = (e.pa, e.pb);
@@ -149,6 +150,7 @@ impl Layout<'_> {
 
     /// Two halves from a midspan buoy to the fairleads: the buoy sized for the span, its
     /// depth found so that each half sized for the target pulls it down by half its lift.
+    #[allow(non_snake_case)] // L: the paper's unstretched length
     fn size_buoyed(&self, e: &SharedEnds) -> Result<SharedSized, FarmError> {
         let depth = self.depth();
         let (pa, pb) = (e.pa, e.pb);
@@ -226,6 +228,7 @@ impl Layout<'_> {
     /// The buoy's z [m], as written: where the halves sized for the target pull it down by
     /// lift / 2 [N] (VA = -lift / 2; VA rises with the height h of the fairleads above it),
     /// at least [`MIN_CLEARANCE_FRACTION`] of the drop above the seabed; bisection on h.
+    #[allow(non_snake_case)] // VA: the paper's vertical anchor force
     fn buoy_depth(&self, e: &SharedEnds, half: f64, lift: f64) -> Result<f64, FarmError> {
         let depth = self.depth();
         let z_f = e.pa[2];
@@ -264,6 +267,7 @@ impl Layout<'_> {
     }
 
     /// Sizes the two lines to the anchor shared along `axis` at `spacing`.
+    #[allow(non_snake_case)] // L: the paper's unstretched length
     pub fn size_shared_anchor(
         &self,
         axis: GridAxis,
