@@ -1,9 +1,9 @@
 //! The stress generator: a short run verifies, and the checker catches wrong answers.
 
 use msqs::equilibrium::Equilibrium;
-use msqs::stress::{
-    check, generate, run, run_scene, summarise, vertical_support_scan, Family, Outcome, Scene,
-    Support,
+use msqs::tools::stress::{
+    check, generate, no_equilibrium, run, run_scene, summarise, vertical_support_scan, Family,
+    Outcome, ScanError, Scene, Support,
 };
 
 /// The failed scenes of a run, one line each with what re-runs them.
@@ -87,8 +87,8 @@ fn clumps_rest_on_the_seabed_and_only_sinking_buoys_are_rejected() {
     );
 }
 
-/// Formerly rejected clump scenes (seed 1: 10, 22, 34 at its second offset) solve with clumps
-/// resting on the seabed, and the reaction agrees with an independent formulation: the clumps
+/// Clump scenes whose clumps come to rest on the seabed (seed 1: 10, 22, 34 at its second
+/// offset; without node-seabed contact they have no equilibrium) solve, and the reaction agrees with an independent formulation: the clumps
 /// pinned at z = -depth (z no longer solved, the vertical force that holds them there a
 /// reaction) where the line to the vessel is fully suspended, so that contact does not matter.
 #[test]
@@ -186,7 +186,7 @@ fn sinking_buoys_are_rejected_for_a_reason_the_height_scan_confirms() {
 
 /// The solver does not converge where no equilibrium exists (seed 1, scene 287), and the
 /// scan finds what holds a buoy down just above the seabed: 1.9488e3 N (within 0.1 %; the
-/// pull the solver used to report with the buoy driven onto the seabed).
+/// pull on the buoy when it is driven onto the seabed).
 #[test]
 fn a_sinking_buoy_fails_to_solve_and_the_scan_finds_its_pull() {
     let scene = generate(1, 287);
@@ -205,16 +205,52 @@ fn a_sinking_buoy_fails_to_solve_and_the_scan_finds_its_pull() {
     }
 }
 
-/// Formerly failing spread-buoy scenes that do have an equilibrium (seed 3: 4559, 7955): on a
-/// ramp a buoy ends right below its vessel (l = 0: the line up to the vessel folded, the line
-/// to the anchor slack, no lateral stiffness at the buoy), and the singular Jacobian used to
-/// stop the solve.
+/// Spread-buoy scenes that do have an equilibrium where the outer Jacobian is singular (seed 3:
+/// 4559, 7955): on a ramp a buoy ends right below its vessel (l = 0: the line up to the vessel
+/// folded, the line to the anchor slack, no lateral stiffness at the buoy), and the solve
+/// still converges.
 #[test]
 fn buoys_right_below_their_vessel_verify() {
     for index in [4559, 7955] {
         let r = run_scene(&generate(3, index));
         assert_eq!(r.outcome, Outcome::Verified, "scene {index}: {:?}", r.log);
     }
+}
+
+/// The height scan says why it shows no missing equilibrium: no fairlead above the seabed to
+/// scan up to, or (a clump scene, whose clumps are not buoys) the force that holds each Connect
+/// node at every height, none of them a buoy pulled down everywhere.
+#[test]
+fn the_height_scan_says_why_it_finds_nothing() {
+    let scene = generate(1, 10);
+    assert_eq!(scene.family, Family::SpreadClump);
+    let positions = vessel_positions(&scene, 0);
+    let depth = scene.system.environment.depth;
+    let sunk: Vec<_> = positions
+        .iter()
+        .map(|&(v, p)| (v, [p[0], p[1], -2.0 * depth]))
+        .collect();
+    assert_eq!(
+        no_equilibrium(&scene.system, &sunk),
+        Err(ScanError::NoFairleadAbove)
+    );
+    let e = no_equilibrium(&scene.system, &positions).expect_err("clumps are not buoys");
+    let ScanError::NoBuoyWithoutEquilibrium { forces } = &e else {
+        panic!("{e:?}")
+    };
+    let connect = scene
+        .system
+        .nodes
+        .iter()
+        .filter(|n| n.kind == msqs::deck::NodeKind::Connect)
+        .count();
+    assert!(forces.len() > 10, "{forces:?}");
+    assert!(forces.iter().all(|(_, f)| f.len() == connect), "{forces:?}");
+    assert!(
+        e.to_string()
+            .starts_with("the height scan finds no buoy without an equilibrium"),
+        "{e}"
+    );
 }
 
 #[test]
@@ -358,7 +394,7 @@ fn checker_catches_wrong_contact() {
 
 #[test]
 fn farm_scenes_move_several_bodies_each_on_its_own_and_verify() {
-    use msqs::stress::FARM_INDEX_BASE;
+    use msqs::tools::stress::FARM_INDEX_BASE;
     let (mut shared, mut buoys, mut anchors) = (0, 0, 0);
     for k in 0..40 {
         let scene = generate(2, FARM_INDEX_BASE + k);
