@@ -188,7 +188,8 @@ class Log:
         self.records.append((status, category.decode(), message.decode()))
 
     def messages(self):
-        return [m for _, _, m in self.records]
+        """Every message but the deck's own warnings (logWarning, logged at fmi2Instantiate)."""
+        return [m for _, c, m in self.records if c != "logWarning"]
 
     def clear(self):
         self.records.clear()
@@ -492,9 +493,7 @@ def test_fmu_state_get_set_serialize(models, unzipped, case, tmp_path):
             g.time = saved_time
             assert np.array_equal(continuation(g), original)  # doStep: step complete again
             g.fmu.freeFMUstate(restored)
-            # nothing but the deck's own warnings, logged at fmi2Instantiate (logWarning)
-            logged = [m for _, c, m in g.log.records if c != "logWarning"]
-            assert not logged, logged
+            assert not [m for m in g.log.messages()], g.log.messages()
         finally:
             g.free()
         assert not s.log.messages(), s.log.messages()
