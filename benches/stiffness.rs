@@ -1,9 +1,9 @@
 //! The cost of the linearised stiffness next to a warm solve, for OC3 and Fig. 8.
 //!
 //! warm solve: re-solve after moving the vessel 1 mm (alternating +/-); K_nodes:
-//! `Equilibrium::vessel_stiffness` at that solution; K_body: K_nodes plus `body_stiffness`;
-//! coupled: `Equilibrium::coupled_stiffness` (src/body.rs, nalgebra blocks), the same 6x6 for
-//! one body assembled element by element.
+//! `Linearisation::node_stiffness` at that solution; coupled K_body:
+//! `Linearisation::coupled_stiffness` (src/body.rs, nalgebra blocks), the 6x6 of the one body.
+//! (The outer Jacobian is factored once, at the first linearisation, not timed.)
 //! Each figure is the median (and min) over 31 batches of ~2 ms. Run with
 //! `cargo bench --bench stiffness`.
 #![allow(non_snake_case)]
@@ -14,7 +14,6 @@ use common::machine;
 use msqs::deck;
 use msqs::equilibrium::Equilibrium;
 use msqs::model::{EnvironmentSettings, System};
-use msqs::stiffness::body_stiffness;
 use std::hint::black_box;
 use std::time::{Duration, Instant};
 
@@ -61,8 +60,8 @@ fn main() {
     println!("machine: {cpu}, {cores} cores");
     println!("method: median (min) over {BATCHES} batches of ~2 ms; ns per call");
     println!();
-    println!("| scene | vessel nodes | unknowns | warm solve [ns] | K_nodes [ns] | K_body (incl. K_nodes) [ns] | coupled K_body [ns] |");
-    println!("|---|---:|---:|---:|---:|---:|---:|");
+    println!("| scene | vessel nodes | unknowns | warm solve [ns] | K_nodes [ns] | coupled K_body [ns] |");
+    println!("|---|---:|---:|---:|---:|---:|");
     let openfast = EnvironmentSettings {
         depth: Some(320.0),
         rho: Some(1025.0),
@@ -76,7 +75,7 @@ fn main() {
         let base: Vec<[f64; 3]> = system.nodes.iter().map(|n| n.position).collect();
         let unknowns = system.unknowns.len();
         let mut eq = Equilibrium::new(system.clone());
-        let mut solution = eq.solve().expect("cold solve");
+        eq.solve().expect("cold solve");
         let mut sign = 1.0;
         let warm = time(|| {
             sign = -sign;
@@ -85,31 +84,26 @@ fn main() {
                 eq.set_position(v, [p[0] + sign * 1e-3, p[1], p[2]])
                     .unwrap();
             }
-            solution = black_box(eq.solve().expect("warm solve"));
+            black_box(eq.solve().expect("warm solve"));
         });
+        let linearisation = eq.linearise().expect("linearisation");
         let nodes = time(|| {
-            black_box(eq.vessel_stiffness(&solution).expect("K_nodes"));
+            black_box(linearisation.node_stiffness().expect("K_nodes"));
         });
-        let body = time(|| {
-            let k = eq.vessel_stiffness(&solution).expect("K_nodes");
-            black_box(body_stiffness(&k, &solution, &system, [0.0; 3]));
-        });
-        eq.body_structure();
         let coupled = time(|| {
             black_box(
-                eq.coupled_stiffness(&solution, &[[0.0; 3]])
+                linearisation
+                    .coupled_stiffness(&[[0.0; 3]])
                     .expect("coupled"),
             );
         });
         println!(
-            "| {name} | {} | {unknowns} | {:.0} ({:.0}) | {:.0} ({:.0}) | {:.0} ({:.0}) | {:.0} ({:.0}) |",
+            "| {name} | {} | {unknowns} | {:.0} ({:.0}) | {:.0} ({:.0}) | {:.0} ({:.0}) |",
             vessels.len(),
             warm.0,
             warm.1,
             nodes.0,
             nodes.1,
-            body.0,
-            body.1,
             coupled.0,
             coupled.1
         );

@@ -1,5 +1,6 @@
-//! Rigid bodies (platforms): which Vessel nodes move together, where a body's pose puts them,
-//! each body's 6-DOF mooring load, and the coupled body stiffness of all bodies together.
+//! Rigid bodies (platforms) on an equilibrium: placing them, each body's 6-DOF mooring load, and
+//! the coupled body stiffness of all bodies together (the bodies themselves are data of the
+//! system, [`crate::vessel::Body`]).
 //!
 //! A body's pose q = (x, y, z, roll, pitch, yaw) is its displacement from the deck: a Vessel
 //! node written at p goes to c + t + R (p - c), with c the body's reference point in the deck,
@@ -22,55 +23,16 @@
 //! rotation-rotation block (the arm turns with the body). Body i and body j couple only where
 //! a line joins them or a set of outer unknowns touches both (their blocks are exactly zero
 //! otherwise, and are neither stored nor computed): [`coupling`] finds that structure from the
-//! deck alone, so it holds at every pose.
-#![allow(non_snake_case)]
+//! deck alone, so it holds at every pose. The element blocks and the condensation are the one
+//! linearisation of [`crate::stiffness::Linearisation`].
 
 use nalgebra::{Matrix3, Matrix3x6, Matrix6, Matrix6x3, Vector3, Vector6};
 
-use crate::deck::BodyId;
-use crate::equilibrium::{resting, Equilibrium, Solution, SolveError};
+use crate::equilibrium::{Block, Equilibrium, Solution, SolveError};
 use crate::model::System;
+use crate::stiffness::Linearisation;
 use crate::vessel::Pose;
-
-/// One rigid body: an id, a reference point and the Vessel nodes that move with it.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Body {
-    /// The deck's id (1 for the single body of a deck without BODIES).
-    pub id: BodyId,
-    /// The reference point at zero pose, global coordinates [m].
-    pub reference: [f64; 3],
-    /// Indices of its Vessel nodes in `System::nodes`.
-    pub nodes: Vec<usize>,
-}
-
-impl Body {
-    /// Where a point written at `p` in the deck [m] is with the body at `pose`:
-    /// c + t + R (p - c).
-    pub fn place(&self, pose: &Pose, p: [f64; 3]) -> [f64; 3] {
-        let c = self.reference;
-        let moved = pose.apply([p[0] - c[0], p[1] - c[1], p[2] - c[2]]);
-        [moved[0] + c[0], moved[1] + c[1], moved[2] + c[2]]
-    }
-
-    /// The displaced reference point c + t [m].
-    pub fn reference_at(&self, pose: &Pose) -> [f64; 3] {
-        let (c, t) = (self.reference, pose.translation);
-        [c[0] + t[0], c[1] + t[1], c[2] + t[2]]
-    }
-}
-
-/// The bodies of a system whose deck has no BODIES: all Vessel nodes as body 1 about the
-/// origin (none if there are no Vessel nodes).
-pub fn default_bodies(system_vessel_nodes: Vec<usize>) -> Vec<Body> {
-    if system_vessel_nodes.is_empty() {
-        return Vec::new();
-    }
-    vec![Body {
-        id: BodyId::Number(1),
-        reference: [0.0; 3],
-        nodes: system_vessel_nodes,
-    }]
-}
+pub use crate::vessel::{default_bodies, Body};
 
 /// Moves every body's Vessel nodes to where `poses` (one per body, in `System::bodies`
 /// order) put them.
@@ -94,7 +56,7 @@ pub fn place_bodies(equilibrium: &mut Equilibrium, poses: &[Pose]) -> Result<(),
 }
 
 /// Each body's displaced reference point c + t at `poses` (one per body, in order) [m]: what
-/// [`body_loads`] and [`Equilibrium::coupled_stiffness`] take the moments about.
+/// [`body_loads`] and [`Linearisation::coupled_stiffness`] take the moments about.
 pub fn references(system: &System, poses: &[Pose]) -> Vec<[f64; 3]> {
     system
         .bodies
@@ -123,85 +85,10 @@ pub fn body_loads(solution: &Solution, system: &System, references: &[[f64; 3]])
         .collect()
 }
 
-/// For each body, the bodies it is coupled to (itself included), ascending: those whose lines
-/// are in one element group with its own ([`System::element_groups`]: joined through Connect
-/// nodes, nodes with a given force or iterated lengths' equations), a line between two bodies
-/// among them. From the deck's structure alone.
+/// For each body, the bodies it is coupled to (itself included), ascending
+/// ([`System::body_coupling`]).
 pub fn coupling(system: &System) -> Vec<Vec<usize>> {
-    let owner = owners(system);
-    let group = system.element_groups();
-    let mut by_group: std::collections::BTreeMap<usize, std::collections::BTreeSet<usize>> =
-        Default::default();
-    for (i, e) in system.elements.iter().enumerate() {
-        for b in [owner[e.anchor], owner[e.fairlead]].into_iter().flatten() {
-            by_group.entry(group[i]).or_default().insert(b);
-        }
-    }
-    let mut coupled = vec![std::collections::BTreeSet::new(); system.bodies.len()];
-    for bodies in by_group.values() {
-        for &a in bodies {
-            coupled[a].extend(bodies.iter().copied());
-        }
-    }
-    coupled
-        .into_iter()
-        .enumerate()
-        .map(|(b, mut set)| {
-            set.insert(b);
-            set.into_iter().collect()
-        })
-        .collect()
-}
-
-/// What the coupled stiffness needs from a system's structure (found once per
-/// [`Equilibrium`]): which bodies couple, and windows of the outer Jacobian's indices that
-/// are unions of its diagonal blocks (the sets of unknowns and equations that its entries
-/// join), so that a right-hand side within some windows is solved within them.
-#[derive(Debug, Clone)]
-pub struct BodyStructure {
-    /// [`coupling`] of the system.
-    pub coupling: Vec<Vec<usize>>,
-    /// Disjoint, ascending windows lo..hi.
-    windows: Vec<(usize, usize)>,
-    /// The window of each outer index.
-    window_of: Vec<usize>,
-}
-
-impl BodyStructure {
-    fn new(system: &System, layout: &crate::equilibrium::Layout) -> BodyStructure {
-        let m = system.unknowns.len();
-        let mut sets = crate::model::DisjointSets::new(m);
-        for (i, e) in system.elements.iter().enumerate() {
-            layout.for_each_entry(e.anchor, e.fairlead, i, |r, c| sets.union(r, c));
-        }
-        // Each set's hull of indices (rows and columns share 0..m), then overlapping hulls
-        // merged: every window holds whole sets only.
-        let mut hull: Vec<Option<(usize, usize)>> = vec![None; m];
-        for k in 0..m {
-            let root = sets.find(k);
-            let h = hull[root].get_or_insert((k, k + 1));
-            h.0 = h.0.min(k);
-            h.1 = h.1.max(k + 1);
-        }
-        let mut hulls: Vec<(usize, usize)> = hull.into_iter().flatten().collect();
-        hulls.sort_unstable();
-        let mut windows: Vec<(usize, usize)> = Vec::with_capacity(hulls.len());
-        for (lo, hi) in hulls {
-            match windows.last_mut() {
-                Some(last) if lo < last.1 => last.1 = last.1.max(hi),
-                _ => windows.push((lo, hi)),
-            }
-        }
-        let mut window_of = vec![0; m];
-        for (w, &(lo, hi)) in windows.iter().enumerate() {
-            window_of[lo..hi].iter_mut().for_each(|x| *x = w);
-        }
-        BodyStructure {
-            coupling: coupling(system),
-            windows,
-            window_of,
-        }
-    }
+    system.body_coupling()
 }
 
 /// The coupled body stiffness: the non-zero 6 x 6 blocks of the 6M x 6M K = -dF/dq.
@@ -246,14 +133,12 @@ impl CoupledStiffness {
     }
 }
 
-fn owners(system: &System) -> Vec<Option<usize>> {
-    let mut owner = vec![None; system.nodes.len()];
-    for (b, body) in system.bodies.iter().enumerate() {
-        for &k in &body.nodes {
-            owner[k] = Some(b);
-        }
-    }
-    owner
+/// Where block (i, j) is stored in `blocks[i]` (the bodies coupled by a line or a set of outer
+/// unknowns always are).
+fn block_index(coupled: &[Vec<usize>], i: usize, j: usize) -> usize {
+    coupled[i]
+        .binary_search(&j)
+        .expect("coupled bodies have a block")
 }
 
 fn arm(p: [f64; 3], c: [f64; 3]) -> Vector3<f64> {
@@ -279,22 +164,26 @@ fn motion_map(r: &Vector3<f64>) -> Matrix3x6<f64> {
     t
 }
 
-impl Equilibrium {
-    /// The structure the coupled stiffness works with, found on first use and kept.
-    pub fn body_structure(&self) -> &BodyStructure {
-        self.body_structure
-            .get_or_init(|| BodyStructure::new(self.system(), &self.layout))
-    }
+/// Sparse entries of a body's six rows or columns, by outer index.
+type Entries = Vec<Vec<(usize, Vector6<f64>)>>;
 
-    /// The coupled body stiffness at `solution`, which must be the last solution this
-    /// equilibrium returned, with the bodies' displaced reference points `references` [m].
+/// The element blocks projected on the bodies (see the module docs): per body, (L F_u) as its
+/// six rows' entries by unknown column and (R_x T) as its six columns' entries by equation
+/// row, sorted and summed by index.
+struct Projected {
+    load_u: Entries,
+    rows_q: Entries,
+}
+
+impl Linearisation<'_> {
+    /// The coupled body stiffness at the converged state, with the bodies' displaced
+    /// reference points `references` [m] (see the module docs).
     pub fn coupled_stiffness(
-        &mut self,
-        solution: &Solution,
+        &self,
         references: &[[f64; 3]],
     ) -> Result<CoupledStiffness, SolveError> {
-        self.factor_at(solution)?;
-        let n_bodies = self.system().bodies.len();
+        let system = self.system();
+        let n_bodies = system.bodies.len();
         if references.len() != n_bodies {
             return Err(SolveError::BadInput {
                 message: format!(
@@ -303,140 +192,148 @@ impl Equilibrium {
                 ),
             });
         }
-        let m = self.system().unknowns.len();
-        let system = self.system();
-        let layout = &self.layout;
-        let structure = self.body_structure();
-        let owner = owners(system);
-        let coupled = &structure.coupling;
-        let mut blocks: Vec<Vec<Matrix6<f64>>> = coupled
-            .iter()
-            .map(|c| vec![Matrix6::zeros(); c.len()])
-            .collect();
-        let block_index = |i: usize, j: usize| coupled[i].binary_search(&j).ok();
+        let owner = system.node_bodies();
+        let positions = self.positions();
         let arms: Vec<Option<Vector3<f64>>> = owner
             .iter()
             .enumerate()
-            .map(|(k, o)| o.map(|b| arm(solution.positions[k], references[b])))
+            .map(|(k, o)| o.map(|b| arm(positions[k], references[b])))
             .collect();
-        // (L F_u) per body: its 6 rows' entries by unknown column; (R_x T) per body: its six
-        // columns' entries by equation row.
-        let mut load_u: Vec<Vec<(usize, Vector6<f64>)>> = vec![Vec::new(); n_bodies];
-        let mut rows_q: Vec<Vec<(usize, Vector6<f64>)>> = vec![Vec::new(); n_bodies];
+        let coupled = &self.structure().coupling;
+        let mut k = CoupledStiffness {
+            bodies: n_bodies,
+            coupled: coupled.clone(),
+            blocks: coupled
+                .iter()
+                .map(|c| vec![Matrix6::zeros(); c.len()])
+                .collect(),
+        };
+        let projected = self.project_on_bodies(&owner, &arms, &mut k);
+        self.add_geometric(&owner, &arms, &mut k);
+        self.condense_bodies(&projected, &mut k)?;
+        Ok(k)
+    }
+
+    /// -(L G T) into the blocks, and the bodies' projections of F_u and R_x, element by
+    /// element.
+    #[allow(non_snake_case)] // G, L, T: the module docs' symbols
+    fn project_on_bodies(
+        &self,
+        owner: &[Option<usize>],
+        arms: &[Option<Vector3<f64>>],
+        k: &mut CoupledStiffness,
+    ) -> Projected {
+        let (system, layout, resting) = (self.system(), self.layout(), self.resting());
+        let n_bodies = system.bodies.len();
+        let mut load_u: Entries = vec![Vec::new(); n_bodies];
+        let mut rows_q: Entries = vec![Vec::new(); n_bodies];
+        let CoupledStiffness {
+            coupled, blocks, ..
+        } = k;
         for (i, e) in system.elements.iter().enumerate() {
-            let state = &solution.elements[i];
-            let props = crate::catenary::LineProperties {
-                L: state.L,
-                ..e.properties
-            };
-            let g = state.force_gradients(&props);
-            let ends = [(e.fairlead, 1.0), (e.anchor, -1.0)];
-            for (row_node, block, dL) in [
-                (e.fairlead, &g.fairlead, &g.length_fairlead),
-                (e.anchor, &g.anchor, &g.length_anchor),
-            ] {
-                let G = Matrix3::from_fn(|a, b| block[a][b]);
-                let row_body = owner[row_node].map(|b| (b, load_map(&arms[row_node].unwrap())));
-                for &(col_node, sign) in &ends {
-                    let Gs = G * sign;
-                    if let Some(cb) = owner[col_node] {
-                        let T = motion_map(&arms[col_node].unwrap());
-                        let GT = Gs * T;
+            let load = |node: usize| owner[node].map(|b| (b, load_map(&arms[node].unwrap())));
+            self.gradients(i).for_each_block(e, |entry| match entry {
+                Block::Position {
+                    row,
+                    column,
+                    sign,
+                    block,
+                } => {
+                    let Gs = Matrix3::from_fn(|a, b| block[a][b]) * sign;
+                    let row_body = load(row);
+                    if let Some(cb) = owner[column] {
+                        let GT = Gs * motion_map(&arms[column].unwrap());
                         if let Some((rb, L)) = &row_body {
-                            let k = block_index(*rb, cb).expect("coupled by this line");
-                            blocks[*rb][k] -= L * GT;
+                            blocks[*rb][block_index(coupled, *rb, cb)] -= L * GT;
                         }
-                        // Equation rows of the row node (a resting node's z row is its
-                        // contact condition, which the vessel does not enter).
-                        for (a, q) in layout.equation_row[row_node].iter().enumerate() {
-                            let Some(q) = q else { continue };
-                            if a == 2 && resting(&self.resting, row_node) {
-                                continue;
+                        for a in 0..3 {
+                            if let Some(q) = layout.element_row(resting, row, a) {
+                                rows_q[cb].push((q, GT.row(a).transpose()));
                             }
-                            rows_q[cb].push((*q, GT.row(a).transpose()));
                         }
                     }
                     if let Some((rb, L)) = &row_body {
-                        for (b, column) in layout.position_column[col_node].iter().enumerate() {
-                            let Some(c) = column else { continue };
-                            // A resting node's z does not move.
-                            if b == 2 && resting(&self.resting, col_node) {
-                                continue;
+                        for b in 0..3 {
+                            if let Some(c) = layout.moving_column(resting, column, b) {
+                                load_u[*rb].push((c, L * Gs.column(b)));
                             }
-                            load_u[*rb].push((*c, L * Gs.column(b)));
                         }
                     }
                 }
-                if let (Some((rb, L)), Some(c)) = (&row_body, layout.length_column[i]) {
-                    load_u[*rb].push((c, L * Vector3::from(*dL)));
+                Block::Length { row, dL } => {
+                    if let (Some((rb, L)), Some(c)) = (load(row), layout.length_column[i]) {
+                        load_u[rb].push((c, L * Vector3::from(*dL)));
+                    }
                 }
-            }
+            });
         }
-        // The arms turn with the body: d(r x F) = [F]x [r]x dphi.
-        let forces = solution.line_forces(system);
-        for (k, o) in owner.iter().enumerate() {
-            if let Some(b) = o {
-                let r = arms[k].unwrap();
-                let geometric = Vector3::from(forces[k]).cross_matrix() * r.cross_matrix();
-                let d = block_index(*b, *b).expect("a body couples to itself");
-                let mut rot = blocks[*b][d].fixed_view_mut::<3, 3>(3, 3);
+        merge(&mut load_u);
+        merge(&mut rows_q);
+        Projected { load_u, rows_q }
+    }
+
+    /// The arms turn with the body: d(r x F) = [F]x [r]x dphi, in each body's own
+    /// rotation-rotation block.
+    fn add_geometric(
+        &self,
+        owner: &[Option<usize>],
+        arms: &[Option<Vector3<f64>>],
+        k: &mut CoupledStiffness,
+    ) {
+        let forces = self.line_forces();
+        for (node, o) in owner.iter().enumerate() {
+            if let Some(b) = *o {
+                let r = arms[node].unwrap();
+                let geometric = Vector3::from(forces[node]).cross_matrix() * r.cross_matrix();
+                let d = block_index(&k.coupled, b, b);
+                let mut rot = k.blocks[b][d].fixed_view_mut::<3, 3>(3, 3);
                 rot -= geometric;
             }
         }
-        if m > 0 {
-            merge(&mut load_u);
-            merge(&mut rows_q);
-            let mut z = vec![0.0; m];
-            let mut touched: Vec<usize> = Vec::new();
-            for j in 0..n_bodies {
-                if rows_q[j].is_empty() {
-                    continue;
-                }
-                // The diagonal blocks of R_u that body j's columns reach: R_u^-1 (R_x T) is
-                // zero outside them, so only they are solved.
-                touched.clear();
-                touched.extend(rows_q[j].iter().map(|(q, _)| structure.window_of[*q]));
-                touched.sort_unstable();
-                touched.dedup();
-                for d in 0..6 {
-                    for (q, v) in &rows_q[j] {
-                        z[*q] = v[d];
-                    }
-                    for &w in &touched {
-                        let (lo, hi) = structure.windows[w];
-                        // (The windows are unions of R_u's diagonal blocks: a row interchange
-                        // cannot cross one, so this error would be a bug in the windows.)
-                        self.jacobian.solve_window(&mut z, lo, hi).map_err(|e| {
-                            SolveError::BadInput {
-                                message: format!("stiffness condensation: {e}"),
-                            }
-                        })?;
-                    }
-                    // The coupling is symmetric: the bodies coupled to j are the rows.
-                    for &i in &coupled[j] {
-                        if load_u[i].is_empty() {
-                            continue;
-                        }
-                        let k = block_index(i, j).expect("the coupling is symmetric");
-                        let mut sum = Vector6::zeros();
-                        for (c, v) in &load_u[i] {
-                            sum += v * z[*c];
-                        }
-                        let mut column = blocks[i][k].column_mut(d);
-                        column += sum;
-                    }
-                    for &w in &touched {
-                        let (lo, hi) = structure.windows[w];
-                        z[lo..hi].iter_mut().for_each(|v| *v = 0.0);
-                    }
-                }
-            }
-        }
-        Ok(CoupledStiffness {
-            bodies: n_bodies,
-            coupled: coupled.clone(),
+    }
+
+    /// Adds (L F_u) R_u^-1 (R_x T), body j's six columns one condensation column each (only
+    /// the diagonal blocks of R_u that body j's columns reach are solved; the coupling is
+    /// symmetric, so the bodies coupled to j are the rows that receive them).
+    fn condense_bodies(
+        &self,
+        projected: &Projected,
+        k: &mut CoupledStiffness,
+    ) -> Result<(), SolveError> {
+        let Projected { load_u, rows_q } = projected;
+        let CoupledStiffness {
+            bodies,
+            coupled,
             blocks,
-        })
+        } = k;
+        self.condense(
+            6 * *bodies,
+            |column, z, rows| {
+                let (j, d) = (column / 6, column % 6);
+                for (q, v) in &rows_q[j] {
+                    z[*q] = v[d];
+                    rows.push(*q);
+                }
+            },
+            |column, z| {
+                let (j, d) = (column / 6, column % 6);
+                if rows_q[j].is_empty() {
+                    return;
+                }
+                for &i in &coupled[j] {
+                    if load_u[i].is_empty() {
+                        continue;
+                    }
+                    let index = block_index(coupled, i, j);
+                    let mut sum = Vector6::zeros();
+                    for (c, v) in &load_u[i] {
+                        sum += v * z[*c];
+                    }
+                    let mut column = blocks[i][index].column_mut(d);
+                    column += sum;
+                }
+            },
+        )
     }
 }
 

@@ -115,6 +115,49 @@ pub struct ForceGradients {
     pub length_anchor: [f64; 3],
 }
 
+/// One block of an element's force gradients in the linearised node force balance (Eq. 16)
+/// ([`ForceGradients::for_each_block`]).
+#[allow(non_snake_case)] // dL: d/dL
+pub(crate) enum Block<'g> {
+    /// d(line force on node `row`)/d(position of node `column`) = `sign` x `block`.
+    Position {
+        row: usize,
+        column: usize,
+        sign: f64,
+        block: &'g [[f64; 3]; 3],
+    },
+    /// d(line force on node `row`)/dL.
+    Length { row: usize, dL: &'g [f64; 3] },
+}
+
+impl ForceGradients {
+    /// Calls `visit` for the element's blocks: for each end (the row node, fairlead first),
+    /// its block with respect to the fairlead's position (+) and the anchor's (-), then its
+    /// derivative with respect to the length. Every linearisation (the Newton Jacobian, the
+    /// predictor, the stiffness, the rates) walks an element's entries through this one
+    /// function, with the resting-node rule of [`Layout::element_row`].
+    pub(crate) fn for_each_block(
+        &self,
+        e: &crate::model::Element,
+        mut visit: impl FnMut(Block<'_>),
+    ) {
+        for (row, block, dL) in [
+            (e.fairlead, &self.fairlead, &self.length_fairlead),
+            (e.anchor, &self.anchor, &self.length_anchor),
+        ] {
+            for (column, sign) in [(e.fairlead, 1.0), (e.anchor, -1.0)] {
+                visit(Block::Position {
+                    row,
+                    column,
+                    sign,
+                    block,
+                });
+            }
+            visit(Block::Length { row, dL });
+        }
+    }
+}
+
 /// The solved system.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Solution {
@@ -141,16 +184,21 @@ impl Solution {
     /// The sum of the line forces on each node [N] (what the lines do to the node; for a
     /// vessel node, the mooring load on the vessel there).
     pub fn line_forces(&self, system: &System) -> Vec<[f64; 3]> {
-        let mut forces = vec![[0.0; 3]; system.nodes.len()];
-        for (e, state) in system.elements.iter().zip(&self.elements) {
-            let (ff, fa) = (state.fairlead_force(), state.anchor_force());
-            for k in 0..3 {
-                forces[e.fairlead][k] += ff[k];
-                forces[e.anchor][k] += fa[k];
-            }
-        }
-        forces
+        line_forces(system, &self.elements)
     }
+}
+
+/// The sum of the line forces on each node with the elements at `elements` [N].
+pub(crate) fn line_forces(system: &System, elements: &[ElementState]) -> Vec<[f64; 3]> {
+    let mut forces = vec![[0.0; 3]; system.nodes.len()];
+    for (e, state) in system.elements.iter().zip(elements) {
+        let (ff, fa) = (state.fairlead_force(), state.anchor_force());
+        for k in 0..3 {
+            forces[e.fairlead][k] += ff[k];
+            forces[e.anchor][k] += fa[k];
+        }
+    }
+    forces
 }
 
 /// Why a solve failed.
@@ -329,6 +377,49 @@ impl Layout {
         layout
     }
 
+    /// The row that element entries of node `node`'s force balance along axis `a` go into.
+    ///
+    /// The resting-node rule, in one place (with [`moving_column`](Self::moving_column) and
+    /// [`jacobian_column`](Self::jacobian_column)): a node resting on the seabed (`resting`,
+    /// see [`Equilibrium::contact`]) has the contact condition -c g as its Z row, which no
+    /// element enters (and no motion of other nodes: the vessel does not move it off the
+    /// seabed).
+    pub(crate) fn element_row(
+        &self,
+        resting: &[Option<f64>],
+        node: usize,
+        a: usize,
+    ) -> Option<usize> {
+        self.equation_row[node][a].filter(|_| !(a == 2 && self::resting(resting, node)))
+    }
+
+    /// The column of node `node`'s coordinate `b` in a linearisation at a converged state:
+    /// none for the z of a resting node, which does not move (dz = 0 exactly, so its entries,
+    /// infinite ones of a line lying flat on the seabed among them, are left out).
+    pub(crate) fn moving_column(
+        &self,
+        resting: &[Option<f64>],
+        node: usize,
+        b: usize,
+    ) -> Option<usize> {
+        self.position_column[node][b].filter(|_| !(b == 2 && self::resting(resting, node)))
+    }
+
+    /// The column an entry `value` in node `node`'s coordinate `b` goes to in the Newton
+    /// Jacobian: a resting node's z step is set by its contact row, so only the infinite
+    /// entries there (which would meet a zero step) are left out; the finite ones stay, as the
+    /// Newton step of the other unknowns depends on them while the node closes its gap.
+    pub(crate) fn jacobian_column(
+        &self,
+        resting: &[Option<f64>],
+        node: usize,
+        b: usize,
+        value: f64,
+    ) -> Option<usize> {
+        self.position_column[node][b]
+            .filter(|_| !(b == 2 && !value.is_finite() && self::resting(resting, node)))
+    }
+
     /// Calls `visit(row, column)` for every Jacobian entry an element touches.
     pub(crate) fn for_each_entry(
         &self,
@@ -350,6 +441,73 @@ impl Layout {
             }
         }
     }
+}
+
+/// What the linearisations need from the structure alone (found once per [`Equilibrium`],
+/// on first use): which bodies couple, and windows of the outer Jacobian's indices that are
+/// unions of its diagonal blocks (the sets of unknowns and equations that its entries join),
+/// so that a right-hand side within some windows is solved within them.
+#[derive(Debug, Clone)]
+pub(crate) struct Structure {
+    /// [`System::body_coupling`].
+    pub(crate) coupling: Vec<Vec<usize>>,
+    /// Disjoint, ascending windows lo..hi.
+    pub(crate) windows: Vec<(usize, usize)>,
+    /// The window of each outer index.
+    pub(crate) window_of: Vec<usize>,
+}
+
+impl Structure {
+    fn new(system: &System, layout: &Layout) -> Structure {
+        let m = system.unknowns.len();
+        let mut sets = crate::model::DisjointSets::new(m);
+        for (i, e) in system.elements.iter().enumerate() {
+            layout.for_each_entry(e.anchor, e.fairlead, i, |r, c| sets.union(r, c));
+        }
+        // Each set's hull of indices (rows and columns share 0..m), then overlapping hulls
+        // merged: every window holds whole sets only.
+        let mut hull: Vec<Option<(usize, usize)>> = vec![None; m];
+        for k in 0..m {
+            let root = sets.find(k);
+            let h = hull[root].get_or_insert((k, k + 1));
+            h.0 = h.0.min(k);
+            h.1 = h.1.max(k + 1);
+        }
+        let mut hulls: Vec<(usize, usize)> = hull.into_iter().flatten().collect();
+        hulls.sort_unstable();
+        let mut windows: Vec<(usize, usize)> = Vec::with_capacity(hulls.len());
+        for (lo, hi) in hulls {
+            match windows.last_mut() {
+                Some(last) if lo < last.1 => last.1 = last.1.max(hi),
+                _ => windows.push((lo, hi)),
+            }
+        }
+        let mut window_of = vec![0; m];
+        for (w, &(lo, hi)) in windows.iter().enumerate() {
+            window_of[lo..hi].iter_mut().for_each(|x| *x = w);
+        }
+        Structure {
+            coupling: system.body_coupling(),
+            windows,
+            window_of,
+        }
+    }
+}
+
+/// The last converged state and the outer Jacobian assembled there (factored on first use):
+/// the one value that the predictor of the next solve and every linearisation
+/// ([`crate::stiffness::Linearisation`]) start from.
+#[derive(Debug, Clone)]
+pub(crate) struct Converged {
+    /// Node positions [m].
+    pub(crate) positions: Vec<[f64; 3]>,
+    /// Per element, its state.
+    pub(crate) elements: Vec<ElementState>,
+    /// The seabed reactions of the resting nodes (see [`Equilibrium::contact`]); empty
+    /// without contact nodes.
+    pub(crate) resting: Vec<Option<f64>>,
+    /// R_u at this state.
+    pub(crate) jacobian: BandedMatrix,
 }
 
 /// An element's last accepted state, from which the next solve of it starts: its forces moved
@@ -401,24 +559,19 @@ pub struct Equilibrium {
     lengths: Vec<f64>,
     /// Per element, the last converged (H, V).
     guesses: Vec<Option<WarmStart>>,
-    /// The converged state of the last solve: its positions and element states, with which
-    /// `self.jacobian` was assembled (for the predictor and the stiffness).
-    converged: Option<(Vec<[f64; 3]>, Vec<ElementState>)>,
-    /// The outer Jacobian at the last evaluated state (factored on demand).
-    pub(crate) jacobian: BandedMatrix,
-    /// Two more matrices of the same shape for trial states, kept to avoid reallocating.
+    /// The converged state of the last solve, with its Jacobian.
+    pub(crate) converged: Option<Converged>,
+    /// A matrix of the Jacobian's shape while there is no converged state to hold it, and two
+    /// more for trial states, kept to avoid reallocating.
+    spare: BandedMatrix,
     scratch: [BandedMatrix; 2],
     element_options: ElementOptions,
     /// Whether a warm solve starts from the first-order predictor (default: yes).
     predictor: bool,
     /// The columns of the solved z of nodes with seabed contact (kept at z >= -depth).
     contact_columns: Vec<usize>,
-    /// The seabed reactions of the resting nodes at the state `jacobian` was assembled at
-    /// (see [`Equilibrium::contact`]); empty without contact nodes.
-    pub(crate) resting: Vec<Option<f64>>,
-    /// Which bodies couple and the diagonal blocks of the outer Jacobian, found once from
-    /// the structure for the coupled body stiffness ([`crate::body`]).
-    pub(crate) body_structure: std::sync::OnceLock<crate::body::BodyStructure>,
+    /// Which bodies couple and the diagonal blocks of the outer Jacobian.
+    structure: std::sync::OnceLock<Structure>,
 }
 
 impl Equilibrium {
@@ -426,8 +579,8 @@ impl Equilibrium {
     pub fn new(system: System) -> Equilibrium {
         let layout = Layout::new(&system);
         let n = system.unknowns.len();
-        let jacobian = BandedMatrix::new(n, layout.lower, layout.upper);
-        let scratch = [jacobian.clone(), jacobian.clone()];
+        let spare = BandedMatrix::new(n, layout.lower, layout.upper);
+        let scratch = [spare.clone(), spare.clone()];
         let contact_columns = system
             .nodes
             .iter()
@@ -437,18 +590,41 @@ impl Equilibrium {
             .collect();
         Equilibrium {
             contact_columns,
-            resting: Vec::new(),
             positions: system.nodes.iter().map(|n| n.position).collect(),
             lengths: system.elements.iter().map(|e| e.properties.L).collect(),
             guesses: vec![None; system.elements.len()],
             converged: None,
             layout,
-            jacobian,
+            spare,
             scratch,
             system,
             element_options: ElementOptions::default(),
             predictor: true,
-            body_structure: std::sync::OnceLock::new(),
+            structure: std::sync::OnceLock::new(),
+        }
+    }
+
+    /// The structure the linearisations work with, found on first use and kept.
+    pub(crate) fn structure(&self) -> &Structure {
+        self.structure
+            .get_or_init(|| Structure::new(&self.system, &self.layout))
+    }
+
+    /// Finds the structure the linearisations work with (which bodies couple, the diagonal
+    /// blocks of the outer Jacobian), as the first linearisation would: to keep it out of a
+    /// timing.
+    pub fn find_structure(&self) {
+        self.structure();
+    }
+
+    /// A matrix of the outer Jacobian's shape: the spare one, or a new one.
+    fn take_matrix(&mut self) -> BandedMatrix {
+        let n = self.system.unknowns.len();
+        let m = std::mem::replace(&mut self.spare, BandedMatrix::new(0, 0, 0));
+        if m.n() == n {
+            m
+        } else {
+            BandedMatrix::new(n, self.layout.lower, self.layout.upper)
         }
     }
 
@@ -528,7 +704,10 @@ impl Equilibrium {
             None
         };
         let empty = || BandedMatrix::new(0, 0, 0);
-        let mut jacobian = std::mem::replace(&mut self.jacobian, empty());
+        let mut jacobian = match self.converged.as_mut() {
+            Some(c) => std::mem::replace(&mut c.jacobian, empty()),
+            None => self.take_matrix(),
+        };
         let mut scratch = std::mem::replace(&mut self.scratch, [empty(), empty()]);
         let mut outcome = self.newton(x, predicted, &mut jacobian, &mut scratch);
         if let Err(first) = &outcome {
@@ -551,10 +730,14 @@ impl Equilibrium {
                 }
             }
         }
-        self.jacobian = jacobian;
         self.scratch = scratch;
+        // The last evaluated state's Jacobian: the new converged state's on success.
+        match (&outcome, self.converged.as_mut()) {
+            (Ok(_), Some(c)) => c.jacobian = jacobian,
+            _ => self.spare = jacobian,
+        }
         if outcome.is_err() && has_unknowns {
-            let converged = self.converged.take();
+            let converged = self.converged.take().map(|c| (c.positions, c.elements));
             self.restore(WarmState {
                 positions: saved.0,
                 lengths: saved.1,
@@ -572,7 +755,10 @@ impl Equilibrium {
             positions: self.positions.clone(),
             lengths: self.lengths.clone(),
             guesses: self.guesses.clone(),
-            converged: self.converged.clone(),
+            converged: self
+                .converged
+                .as_ref()
+                .map(|c| (c.positions.clone(), c.elements.clone())),
         }
     }
 
@@ -582,17 +768,23 @@ impl Equilibrium {
         self.positions = state.positions;
         self.lengths = state.lengths;
         self.guesses = state.guesses;
-        self.converged = state.converged;
-        self.jacobian.clear();
-        self.resting = Vec::new();
-        if let Some((positions, elements)) = &self.converged {
+        if let Some(old) = self.converged.take() {
+            if old.jacobian.n() == self.system.unknowns.len() {
+                self.spare = old.jacobian;
+            }
+        }
+        if let Some((positions, elements)) = state.converged {
             // The same balance, contact rows and assembly as the evaluation that converged.
-            let (_, mut residual, force_scale) = self.balance(elements);
-            let resting = self.contact(positions, &mut residual, force_scale);
-            let mut jacobian = std::mem::replace(&mut self.jacobian, BandedMatrix::new(0, 0, 0));
-            self.assemble(&mut jacobian, elements, &resting, &residual, force_scale);
-            self.jacobian = jacobian;
-            self.resting = resting;
+            let (_, mut residual, force_scale) = self.balance(&elements);
+            let resting = self.contact(&positions, &mut residual, force_scale);
+            let mut jacobian = self.take_matrix();
+            self.assemble(&mut jacobian, &elements, &resting, &residual, force_scale);
+            self.converged = Some(Converged {
+                positions,
+                elements,
+                resting,
+                jacobian,
+            });
         }
     }
 
@@ -668,10 +860,13 @@ impl Equilibrium {
                 };
                 if converged {
                     self.accept(&x, &eval);
-                    if n > 0 {
-                        self.converged = Some((self.positions.clone(), eval.elements.clone()));
-                        self.resting = eval.resting.clone();
-                    }
+                    // (Its Jacobian, the iteration's last, goes in when the solve returns.)
+                    self.converged = Some(Converged {
+                        positions: self.positions.clone(),
+                        elements: eval.elements.clone(),
+                        resting: eval.resting.clone(),
+                        jacobian: BandedMatrix::new(0, 0, 0),
+                    });
                     break self.finish(eval, iterations, residual);
                 }
             }
@@ -769,12 +964,11 @@ impl Equilibrium {
             let damping = eval.force_scale / depth / tau;
             for (node, columns) in self.layout.position_column.iter().enumerate() {
                 for (a, column) in columns.iter().enumerate() {
-                    let (Some(c), Some(row)) = (column, self.layout.equation_row[node][a]) else {
+                    let (Some(c), Some(row)) =
+                        (column, self.layout.element_row(&eval.resting, node, a))
+                    else {
                         continue;
                     };
-                    if a == 2 && resting(&eval.resting, node) {
-                        continue;
-                    }
                     let added = jacobian.add(row, *c, -damping);
                     debug_assert!(added.is_ok(), "{added:?}");
                 }
@@ -991,11 +1185,14 @@ impl Equilibrium {
     /// theorem on the converged equations), using the Jacobian assembled there. `None` if
     /// nothing moved or there is no converged state to predict from.
     fn predict(&mut self, x: &[f64]) -> Option<Vec<f64>> {
-        let (previous, states) = self.converged.as_ref()?;
+        if x.is_empty() {
+            return None;
+        }
+        let converged = self.converged.as_ref()?;
         let moved: Vec<[f64; 3]> = self
             .positions
             .iter()
-            .zip(previous)
+            .zip(&converged.positions)
             .map(|(p, q)| [p[0] - q[0], p[1] - q[1], p[2] - q[2]])
             .collect();
         if moved.iter().all(|d| d == &[0.0; 3]) {
@@ -1007,27 +1204,37 @@ impl Equilibrium {
             if df == [0.0; 3] && da == [0.0; 3] {
                 continue;
             }
-            let state = &states[i];
+            let state = &converged.elements[i];
             let props = LineProperties {
                 L: state.L,
                 ..e.properties
             };
             let g = state.force_gradients(&props);
-            for (row_node, block) in [(e.fairlead, &g.fairlead), (e.anchor, &g.anchor)] {
-                for (a, row) in block.iter().enumerate() {
-                    if a == 2 && self::resting(&self.resting, row_node) {
-                        continue; // its contact row does not depend on the vessel
-                    }
-                    if let Some(r) = self.layout.equation_row[row_node][a] {
-                        rhs[r] -= (0..3).map(|b| row[b] * (df[b] - da[b])).sum::<f64>();
+            // The fairlead's block times its motion plus the anchor's (negated): one product
+            // with the relative motion per row end.
+            let d = [0, 1, 2].map(|b| df[b] - da[b]);
+            g.for_each_block(e, |b| {
+                let Block::Position {
+                    row, column, block, ..
+                } = b
+                else {
+                    return;
+                };
+                if column != e.fairlead {
+                    return;
+                }
+                for (a, entries) in block.iter().enumerate() {
+                    if let Some(r) = self.layout.element_row(&converged.resting, row, a) {
+                        rhs[r] -= (0..3).map(|b| entries[b] * d[b]).sum::<f64>();
                     }
                 }
-            }
+            });
         }
-        if !self.jacobian.is_factored() {
-            self.jacobian.factor().ok()?;
+        let converged = self.converged.as_mut()?;
+        if !converged.jacobian.is_factored() {
+            converged.jacobian.factor().ok()?;
         }
-        self.jacobian.solve(&mut rhs).ok()?;
+        converged.jacobian.solve(&mut rhs).ok()?;
         let alpha = self.length_step_limit(x, &rhs);
         let mut predicted: Vec<f64> = x.iter().zip(&rhs).map(|(a, d)| a + alpha * d).collect();
         self.project(&mut predicted);
@@ -1571,47 +1778,50 @@ fn add_element_jacobian(
         L: state.L,
         ..e.properties
     };
-    let g = state.force_gradients(&props);
-    let (fairlead_block, anchor_block) = (g.fairlead, g.anchor);
-    let (length_fairlead, length_anchor) = (g.length_fairlead, g.length_anchor);
-    for (row_node, block, dL) in [
-        (e.fairlead, &fairlead_block, &length_fairlead),
-        (e.anchor, &anchor_block, &length_anchor),
-    ] {
-        for a in 0..3 {
-            let Some(r) = layout.equation_row[row_node][a] else {
-                continue;
-            };
-            if a == 2 && self::resting(resting, row_node) {
-                continue; // the contact row, added by `assemble`
-            }
-            // The band was sized from these same entries (Layout::new), so `add` cannot
-            // fail; were it to, Newton would stall and report, never return a wrong answer.
-            let mut add = |c: usize, value: f64| {
-                let added = jacobian.add(r, c, value);
-                debug_assert!(added.is_ok(), "{added:?}");
-            };
-            for (b, &value) in block[a].iter().enumerate() {
-                // The secant of a lifting node's flat line (Equilibrium::lift_stiffness).
-                let value = match lift {
-                    Some(k) if row_node == e.fairlead && a == 2 && b == 2 && !value.is_finite() => {
-                        -k
-                    }
-                    _ => value,
-                };
-                for (node, sign) in [(e.fairlead, 1.0), (e.anchor, -1.0)] {
-                    let Some(c) = layout.position_column[node][b] else {
+    // The band was sized from these same entries (Layout::new), so `add` cannot fail; were it
+    // to, Newton would stall and report, never return a wrong answer.
+    let mut add = |r: usize, c: usize, value: f64| {
+        let added = jacobian.add(r, c, value);
+        debug_assert!(added.is_ok(), "{added:?}");
+    };
+    // (A resting node's Z row is the contact row, added by `assemble`.)
+    state
+        .force_gradients(&props)
+        .for_each_block(e, |entry| match entry {
+            Block::Position {
+                row,
+                column,
+                sign,
+                block,
+            } => {
+                for (a, entries) in block.iter().enumerate() {
+                    let Some(r) = layout.element_row(resting, row, a) else {
                         continue;
                     };
-                    if b == 2 && !value.is_finite() && self::resting(resting, node) {
-                        continue; // times a zero step
+                    for (b, &value) in entries.iter().enumerate() {
+                        // The secant of a lifting node's flat line (Equilibrium::lift_stiffness).
+                        let value = match lift {
+                            Some(k)
+                                if row == e.fairlead && a == 2 && b == 2 && !value.is_finite() =>
+                            {
+                                -k
+                            }
+                            _ => value,
+                        };
+                        if let Some(c) = layout.jacobian_column(resting, column, b, value) {
+                            add(r, c, sign * value);
+                        }
                     }
-                    add(c, sign * value);
                 }
             }
-            if let Some(c) = layout.length_column[index] {
-                add(c, dL[a]);
+            Block::Length { row, dL } => {
+                if let Some(c) = layout.length_column[index] {
+                    for (a, &value) in dL.iter().enumerate() {
+                        if let Some(r) = layout.element_row(resting, row, a) {
+                            add(r, c, value);
+                        }
+                    }
+                }
             }
-        }
-    }
+        });
 }

@@ -26,6 +26,7 @@ pub mod farm;
 pub mod fmi;
 pub mod model;
 pub mod numfmt;
+pub mod profile;
 pub mod scenes;
 pub mod stiffness;
 pub mod stress;

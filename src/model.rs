@@ -3,9 +3,9 @@
 //! balance, paper Eq. 16, of every node axis whose external force is given).
 #![allow(non_snake_case)]
 
-use crate::body::{default_bodies, Body};
 use crate::catenary::LineProperties;
 use crate::deck::{self, Deck, Height, NodeKind, Value};
+use crate::vessel::{default_bodies, Body};
 
 /// The water and gravity the system sits in.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -377,6 +377,47 @@ impl System {
             }
         }
         (0..n).map(|i| sets.find(i)).collect()
+    }
+
+    /// Per node, the index of the body it moves with (Vessel nodes only).
+    pub fn node_bodies(&self) -> Vec<Option<usize>> {
+        let mut owner = vec![None; self.nodes.len()];
+        for (b, body) in self.bodies.iter().enumerate() {
+            for &k in &body.nodes {
+                owner[k] = Some(b);
+            }
+        }
+        owner
+    }
+
+    /// For each body, the bodies it is coupled to (itself included), ascending: those whose
+    /// lines are in one element group with its own ([`System::element_groups`]: joined
+    /// through Connect nodes, nodes with a given force or iterated lengths' equations), a line
+    /// between two bodies among them. From the deck's structure alone.
+    pub fn body_coupling(&self) -> Vec<Vec<usize>> {
+        use std::collections::{BTreeMap, BTreeSet};
+        let owner = self.node_bodies();
+        let group = self.element_groups();
+        let mut by_group: BTreeMap<usize, BTreeSet<usize>> = Default::default();
+        for (i, e) in self.elements.iter().enumerate() {
+            for b in [owner[e.anchor], owner[e.fairlead]].into_iter().flatten() {
+                by_group.entry(group[i]).or_default().insert(b);
+            }
+        }
+        let mut coupled = vec![BTreeSet::new(); self.bodies.len()];
+        for bodies in by_group.values() {
+            for &a in bodies {
+                coupled[a].extend(bodies.iter().copied());
+            }
+        }
+        coupled
+            .into_iter()
+            .enumerate()
+            .map(|(b, mut set)| {
+                set.insert(b);
+                set.into_iter().collect()
+            })
+            .collect()
     }
 }
 

@@ -1,5 +1,9 @@
-//! The linearised stiffness at a solution, by implicit differentiation of the converged
-//! equations: no re-solves, and the outer Jacobian's factorisation serves every right-hand side.
+//! The linearisation at the last converged state ([`Linearisation`]), by implicit
+//! differentiation of the converged equations: no re-solves, and the outer Jacobian's
+//! factorisation serves every right-hand side. Every linearisation (K_nodes here, the coupled
+//! body stiffness of [`crate::body`], the rates along a motion, the FMU's directional
+//! derivatives) walks the element blocks with [`ForceGradients::for_each_block`] under the
+//! resting-node rule of the outer layout, and condenses with [`Linearisation::condense`].
 //!
 //! With F the mooring load on the vessel nodes (the line forces there), x their positions and u
 //! the outer unknowns (Connect coordinates and iterated lengths) that satisfy R(u, x) = 0:
@@ -18,9 +22,11 @@
 //! that is the slack side of the kink where it starts to lift off. Across touchdown and across
 //! gamma = 0 the element equations agree to first order, so the stiffness is continuous there
 //! and both sides are the same.
-#![allow(non_snake_case)]
 
-use crate::equilibrium::{resting, Equilibrium, Solution, SolveError};
+use crate::equilibrium::{
+    Block, Converged, Equilibrium, ForceGradients, Layout, SolveError, Structure,
+};
+use crate::model::System;
 
 /// K_nodes = -dF/dx for the Vessel nodes [N/m].
 #[derive(Debug, Clone, PartialEq)]
@@ -32,59 +38,178 @@ pub struct NodeStiffness {
     /// How the solution moves with vessel coordinate j: `node_rates[j][node]` = d(position of
     /// node)/dx_j [m/m] for every node (1 on the vessel coordinate itself, 0 for Fix nodes and
     /// prescribed coordinates, -R_u^-1 R_x for the solved Connect coordinates). Empty unless
-    /// asked for ([`Equilibrium::vessel_stiffness_and_rates`]).
+    /// asked for ([`Linearisation::node_stiffness_and_rates`]).
     pub node_rates: Vec<Vec<[f64; 3]>>,
     /// `length_rates[j][element]` = d(unstretched length)/dx_j [m/m] (0 unless iterated);
     /// empty unless asked for.
     pub length_rates: Vec<Vec<f64>>,
 }
 
-fn cross_matrix(r: [f64; 3]) -> [[f64; 3]; 3] {
-    [[0.0, -r[2], r[1]], [r[2], 0.0, -r[0]], [-r[1], r[0], 0.0]]
+/// How the solution moves along one vessel motion (see [`Linearisation::rates_along`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Rates {
+    /// d(position) of every node [m per unit of the motion] (the motion itself at the Vessel
+    /// nodes, 0 at Fix nodes and prescribed coordinates).
+    pub nodes: Vec<[f64; 3]>,
+    /// d(unstretched length) of every element (0 unless iterated).
+    pub lengths: Vec<f64>,
 }
 
-fn mat_mul(a: &[[f64; 3]; 3], b: &[[f64; 3]; 3]) -> [[f64; 3]; 3] {
-    let mut c = [[0.0; 3]; 3];
-    for i in 0..3 {
-        for j in 0..3 {
-            c[i][j] = (0..3).map(|k| a[i][k] * b[k][j]).sum();
-        }
-    }
-    c
+/// The linearisation of an equilibrium at its last converged state: that state and the outer
+/// Jacobian R_u there, factored, as one value (from [`Equilibrium::linearise`]).
+pub struct Linearisation<'a> {
+    system: &'a System,
+    layout: &'a Layout,
+    state: &'a Converged,
+    structure: &'a Structure,
 }
 
 impl Equilibrium {
-    /// Checks that `solution` is the last solution this equilibrium returned and factors the
-    /// outer Jacobian at it (once): what every implicit differentiation starts from.
-    pub(crate) fn factor_at(&mut self, solution: &Solution) -> Result<(), SolveError> {
-        if solution.positions.as_slice() != self.positions() {
-            return Err(SolveError::BadInput {
-                message: "the linearisation needs the solution of the last solve".to_string(),
-            });
-        }
-        if !self.system().unknowns.is_empty() && !self.jacobian.is_factored() {
-            self.jacobian.factor().map_err(|_| SolveError::Singular {
-                unknown: "an outer unknown (at the solution)".to_string(),
+    /// The linearisation at the last converged state (the outer Jacobian there factored once,
+    /// on first use). Err if there is no converged state (before the first solve, or after a
+    /// restore without one) or the Jacobian there is singular.
+    pub fn linearise(&mut self) -> Result<Linearisation<'_>, SolveError> {
+        let unknowns = self.system().unknowns.len();
+        let converged = self
+            .converged
+            .as_mut()
+            .ok_or_else(|| SolveError::BadInput {
+                message: "the linearisation needs a converged solution".to_string(),
             })?;
+        if unknowns > 0 && !converged.jacobian.is_factored() {
+            converged
+                .jacobian
+                .factor()
+                .map_err(|_| SolveError::Singular {
+                    unknown: "an outer unknown (at the solution)".to_string(),
+                })?;
+        }
+        let this: &Equilibrium = self;
+        Ok(Linearisation {
+            system: this.system(),
+            layout: &this.layout,
+            state: this.converged.as_ref().expect("converged above"),
+            structure: this.structure(),
+        })
+    }
+}
+
+impl<'a> Linearisation<'a> {
+    /// The system.
+    pub fn system(&self) -> &'a System {
+        self.system
+    }
+
+    /// The node positions at the converged state [m].
+    pub fn positions(&self) -> &'a [[f64; 3]] {
+        &self.state.positions
+    }
+
+    /// The sum of the line forces on each node at the converged state [N].
+    pub fn line_forces(&self) -> Vec<[f64; 3]> {
+        crate::equilibrium::line_forces(self.system, &self.state.elements)
+    }
+
+    pub(crate) fn layout(&self) -> &'a Layout {
+        self.layout
+    }
+
+    pub(crate) fn structure(&self) -> &'a Structure {
+        self.structure
+    }
+
+    /// The seabed reactions of the resting nodes (for the resting-node rule of the layout).
+    pub(crate) fn resting(&self) -> &'a [Option<f64>] {
+        &self.state.resting
+    }
+
+    /// Element `index`'s force gradients at the converged state.
+    pub(crate) fn gradients(&self, index: usize) -> ForceGradients {
+        let e = &self.system.elements[index];
+        let state = &self.state.elements[index];
+        let props = crate::catenary::LineProperties {
+            L: state.L,
+            ..e.properties
+        };
+        state.force_gradients(&props)
+    }
+
+    /// The one condensation: z_k = R_u^-1 (R_x t_k) for the input columns k in 0..count (t_k a
+    /// motion of the prescribed coordinates), where `fill(k, z, rows)` writes R_x t_k into `z`
+    /// (zero on entry) and pushes the equation rows it wrote; z is solved within the diagonal
+    /// blocks of R_u that those rows reach (it is zero outside them), handed to `read(k, z)`,
+    /// and zeroed for the next column. du/dt_k = -z_k. Nothing is called without outer
+    /// unknowns.
+    pub(crate) fn condense(
+        &self,
+        count: usize,
+        mut fill: impl FnMut(usize, &mut [f64], &mut Vec<usize>),
+        mut read: impl FnMut(usize, &[f64]),
+    ) -> Result<(), SolveError> {
+        let m = self.system.unknowns.len();
+        if m == 0 {
+            return Ok(());
+        }
+        let Structure {
+            windows, window_of, ..
+        } = self.structure;
+        let mut z = vec![0.0; m];
+        let mut rows = Vec::new();
+        let mut touched: Vec<usize> = Vec::new();
+        for k in 0..count {
+            rows.clear();
+            fill(k, &mut z, &mut rows);
+            touched.clear();
+            touched.extend(rows.iter().map(|&q| window_of[q]));
+            touched.sort_unstable();
+            touched.dedup();
+            for &w in &touched {
+                let (lo, hi) = windows[w];
+                // (The windows are unions of R_u's diagonal blocks: a row interchange cannot
+                // cross one, so this error would be a bug in the windows.)
+                self.state
+                    .jacobian
+                    .solve_window(&mut z, lo, hi)
+                    .map_err(|e| SolveError::BadInput {
+                        message: format!("stiffness condensation: {e}"),
+                    })?;
+            }
+            read(k, &z);
+            for &w in &touched {
+                let (lo, hi) = windows[w];
+                z[lo..hi].iter_mut().for_each(|v| *v = 0.0);
+            }
         }
         Ok(())
     }
 
-    /// K_nodes at `solution`, which must be the last solution this equilibrium returned.
-    pub fn vessel_stiffness(&mut self, solution: &Solution) -> Result<NodeStiffness, SolveError> {
-        self.vessel_stiffness_and_rates(solution, false)
+    /// The rates -z of the solved coordinates and lengths from a condensed column z.
+    fn write_rates(&self, z: &[f64], nodes: &mut [[f64; 3]], lengths: &mut [f64]) {
+        for (node, columns) in self.layout.position_column.iter().enumerate() {
+            for (b, column) in columns.iter().enumerate() {
+                if let Some(c) = column {
+                    nodes[node][b] = -z[*c];
+                }
+            }
+        }
+        for (element, column) in self.layout.length_column.iter().enumerate() {
+            if let Some(c) = column {
+                lengths[element] = -z[*c];
+            }
+        }
+    }
+
+    /// K_nodes.
+    pub fn node_stiffness(&self) -> Result<NodeStiffness, SolveError> {
+        self.node_stiffness_and_rates(false)
     }
 
     /// K_nodes and, if `rates`, how every node position and iterated length moves with each
-    /// vessel coordinate (the same condensation's solves; for directional derivatives).
-    pub fn vessel_stiffness_and_rates(
-        &mut self,
-        solution: &Solution,
-        rates: bool,
-    ) -> Result<NodeStiffness, SolveError> {
-        self.factor_at(solution)?;
-        let m = self.system().unknowns.len();
-        let system = self.system();
+    /// vessel coordinate (the same condensation's columns).
+    #[allow(non_snake_case)] // F_x, F_u, R_x: the blocks of the module docs
+    pub fn node_stiffness_and_rates(&self, rates: bool) -> Result<NodeStiffness, SolveError> {
+        let (system, layout, resting) = (self.system, self.layout, self.resting());
+        let m = system.unknowns.len();
         let vessels = system.vessel_nodes();
         let n = 3 * vessels.len();
         let mut slot = vec![None; system.nodes.len()];
@@ -99,51 +224,48 @@ impl Equilibrium {
             Vec::new()
         };
         let mut R_x = vec![vec![0.0; n]; m];
-        let layout = &self.layout;
+        // The equation rows each vessel coordinate's column of R_x reaches.
+        let mut reached: Vec<Vec<usize>> = vec![Vec::new(); n];
         for (i, e) in system.elements.iter().enumerate() {
-            let state = &solution.elements[i];
-            let props = crate::catenary::LineProperties {
-                L: state.L,
-                ..e.properties
-            };
-            let g = state.force_gradients(&props);
-            for (row_node, block, dL) in [
-                (e.fairlead, &g.fairlead, &g.length_fairlead),
-                (e.anchor, &g.anchor, &g.length_anchor),
-            ] {
-                for a in 0..3 {
-                    let vessel_row = slot[row_node].map(|k| 3 * k + a);
-                    // A node resting on the seabed: its Z row is the contact condition, which
-                    // the vessel does not enter (its z stays on the seabed).
-                    let equation_row = layout.equation_row[row_node][a]
-                        .filter(|_| !(a == 2 && resting(&self.resting, row_node)));
-                    for (col_node, sign) in [(e.fairlead, 1.0), (e.anchor, -1.0)] {
-                        for (b, &entry) in block[a].iter().enumerate() {
+            self.gradients(i).for_each_block(e, |entry| match entry {
+                Block::Position {
+                    row,
+                    column,
+                    sign,
+                    block,
+                } => {
+                    for (a, entries) in block.iter().enumerate() {
+                        let vessel_row = slot[row].map(|k| 3 * k + a);
+                        let equation_row = layout.element_row(resting, row, a);
+                        for (b, &entry) in entries.iter().enumerate() {
                             let value = sign * entry;
-                            if let Some(j) = slot[col_node].map(|k| 3 * k + b) {
+                            if let Some(j) = slot[column].map(|k| 3 * k + b) {
                                 if let Some(r) = vessel_row {
                                     F_x[r][j] += value;
                                 }
                                 if let Some(q) = equation_row {
                                     R_x[q][j] += value;
+                                    reached[j].push(q);
                                 }
                             }
                             if let (Some(r), Some(c)) =
-                                (vessel_row, layout.position_column[col_node][b])
+                                (vessel_row, layout.moving_column(resting, column, b))
                             {
-                                // (A resting node's z does not move: an infinite entry there,
-                                // a line lying flat on the seabed, meets a zero rate.)
-                                if !(b == 2 && resting(&self.resting, col_node)) {
-                                    F_u[r][c] += value; // m > 0 here: there is a column c
-                                }
+                                F_u[r][c] += value; // m > 0 here: there is a column c
                             }
                         }
                     }
-                    if let (Some(r), Some(c)) = (vessel_row, layout.length_column[i]) {
-                        F_u[r][c] += dL[a];
+                }
+                Block::Length { row, dL } => {
+                    for (a, &value) in dL.iter().enumerate() {
+                        if let (Some(r), Some(c)) =
+                            (slot[row].map(|k| 3 * k + a), layout.length_column[i])
+                        {
+                            F_u[r][c] += value;
+                        }
                     }
                 }
-            }
+            });
         }
         let columns = if rates { n } else { 0 };
         let mut node_rates = vec![vec![[0.0; 3]; system.nodes.len()]; columns];
@@ -151,40 +273,26 @@ impl Equilibrium {
         for (j, rates) in node_rates.iter_mut().enumerate() {
             rates[vessels[j / 3]][j % 3] = 1.0;
         }
-        if m > 0 {
-            // Z = R_u^-1 R_x, one solve per vessel coordinate; then F_x -= F_u Z, and the
-            // solved unknowns move by du/dx_j = -Z[:, j].
-            let mut z = vec![0.0; m];
-            for j in 0..n {
-                for (q, zq) in z.iter_mut().enumerate() {
-                    *zq = R_x[q][j];
+        // Z = R_u^-1 R_x, column by column; then F_x -= F_u Z, and the solved unknowns move
+        // by du/dx_j = -Z[:, j].
+        self.condense(
+            n,
+            |j, z, rows| {
+                for &q in &reached[j] {
+                    z[q] = R_x[q][j];
                 }
-                self.jacobian
-                    .solve(&mut z)
-                    .map_err(|e| SolveError::BadInput {
-                        message: format!("stiffness condensation: {e}"),
-                    })?;
+                rows.extend_from_slice(&reached[j]);
+            },
+            |j, z| {
                 for r in 0..n {
-                    let correction: f64 = F_u[r].iter().zip(&z).map(|(a, b)| a * b).sum();
+                    let correction: f64 = F_u[r].iter().zip(z).map(|(a, b)| a * b).sum();
                     F_x[r][j] -= correction;
                 }
-                if !rates {
-                    continue;
+                if rates {
+                    self.write_rates(z, &mut node_rates[j], &mut length_rates[j]);
                 }
-                for (node, columns) in layout.position_column.iter().enumerate() {
-                    for (b, column) in columns.iter().enumerate() {
-                        if let Some(c) = column {
-                            node_rates[j][node][b] = -z[*c];
-                        }
-                    }
-                }
-                for (element, column) in layout.length_column.iter().enumerate() {
-                    if let Some(c) = column {
-                        length_rates[j][element] = -z[*c];
-                    }
-                }
-            }
-        }
+            },
+        )?;
         for row in F_x.iter_mut() {
             for v in row.iter_mut() {
                 *v = -*v;
@@ -197,137 +305,13 @@ impl Equilibrium {
             length_rates,
         })
     }
-}
 
-/// The 6-DOF mooring load on the vessel, (Fx, Fy, Fz, Mx, My, Mz) [N, N m], with moments about
-/// `reference` (the current position of the body reference point) [m].
-pub fn body_load(
-    solution: &Solution,
-    system: &crate::model::System,
-    nodes: &[usize],
-    reference: [f64; 3],
-) -> [f64; 6] {
-    let forces = solution.line_forces(system);
-    let mut load = [0.0; 6];
-    for &k in nodes {
-        let f = forces[k];
-        let p = solution.positions[k];
-        let r = [
-            p[0] - reference[0],
-            p[1] - reference[1],
-            p[2] - reference[2],
-        ];
-        load[0] += f[0];
-        load[1] += f[1];
-        load[2] += f[2];
-        load[3] += r[1] * f[2] - r[2] * f[1];
-        load[4] += r[2] * f[0] - r[0] * f[2];
-        load[5] += r[0] * f[1] - r[1] * f[0];
-    }
-    load
-}
-
-/// K_body = -d(F, M)/d(t, phi) [N/m, N/rad, N m/m, N m/rad] (see the module docs for the
-/// conventions), from K_nodes and the loads at `solution`, moments about `reference` [m].
-pub fn body_stiffness(
-    k_nodes: &NodeStiffness,
-    solution: &Solution,
-    system: &crate::model::System,
-    reference: [f64; 3],
-) -> [[f64; 6]; 6] {
-    let forces = solution.line_forces(system);
-    let n = k_nodes.nodes.len();
-    let arm = |k: usize| {
-        let p = solution.positions[k_nodes.nodes[k]];
-        [
-            p[0] - reference[0],
-            p[1] - reference[1],
-            p[2] - reference[2],
-        ]
-    };
-    // G_kj = dF_k/dx_j = -K_kj, as 3x3 blocks.
-    let block = |k: usize, j: usize| -> [[f64; 3]; 3] {
-        let mut b = [[0.0; 3]; 3];
-        for (a, row) in b.iter_mut().enumerate() {
-            for (c, v) in row.iter_mut().enumerate() {
-                *v = -k_nodes.matrix[3 * k + a][3 * j + c];
-            }
-        }
-        b
-    };
-    let mut dF_dt = [[0.0; 3]; 3];
-    let mut dF_dphi = [[0.0; 3]; 3];
-    let mut dM_dt = [[0.0; 3]; 3];
-    let mut dM_dphi = [[0.0; 3]; 3];
-    let add = |acc: &mut [[f64; 3]; 3], m: &[[f64; 3]; 3]| {
-        for i in 0..3 {
-            for j in 0..3 {
-                acc[i][j] += m[i][j];
-            }
-        }
-    };
-    let arms: Vec<[[f64; 3]; 3]> = (0..n).map(|k| cross_matrix(arm(k))).collect();
-    for k in 0..n {
-        let rk = arms[k];
-        // Sum over j of G_kj (translation) and of G_kj (-[r_j]x) (rotation).
-        let mut g_t = [[0.0; 3]; 3];
-        let mut g_phi = [[0.0; 3]; 3];
-        for (j, rj) in arms.iter().enumerate() {
-            let g = block(k, j);
-            add(&mut g_t, &g);
-            let gr = mat_mul(&g, rj);
-            for i in 0..3 {
-                for c in 0..3 {
-                    g_phi[i][c] -= gr[i][c];
-                }
-            }
-        }
-        add(&mut dF_dt, &g_t);
-        add(&mut dF_dphi, &g_phi);
-        add(&mut dM_dt, &mat_mul(&rk, &g_t));
-        add(&mut dM_dphi, &mat_mul(&rk, &g_phi));
-        // The arm rotates: d(r_k x F_k) = [F_k]x [r_k]x dphi.
-        add(
-            &mut dM_dphi,
-            &mat_mul(&cross_matrix(forces[k_nodes.nodes[k]]), &rk),
-        );
-    }
-    let mut K = [[0.0; 6]; 6];
-    for i in 0..3 {
-        for j in 0..3 {
-            K[i][j] = -dF_dt[i][j];
-            K[i][j + 3] = -dF_dphi[i][j];
-            K[i + 3][j] = -dM_dt[i][j];
-            K[i + 3][j + 3] = -dM_dphi[i][j];
-        }
-    }
-    K
-}
-
-/// How the solution moves along one vessel motion (see [`Equilibrium::rates_along`]).
-#[derive(Debug, Clone, PartialEq)]
-pub struct Rates {
-    /// d(position) of every node [m per unit of the motion] (the motion itself at the Vessel
-    /// nodes, 0 at Fix nodes and prescribed coordinates).
-    pub nodes: Vec<[f64; 3]>,
-    /// d(unstretched length) of every element (0 unless iterated).
-    pub lengths: Vec<f64>,
-}
-
-impl Equilibrium {
     /// How every node position and iterated length moves when the Vessel nodes move by
-    /// `motion` (one [f64; 3] per node; only the Vessel nodes' entries are read): the same
-    /// implicit differentiation as [`Equilibrium::vessel_stiffness_and_rates`], du = -R_u^-1
-    /// R_x dx, for this one direction: one solve instead of one per vessel coordinate, so its
-    /// cost does not grow with the number of Vessel nodes. `solution` must be the last
-    /// solution this equilibrium returned.
-    pub fn rates_along(
-        &mut self,
-        solution: &Solution,
-        motion: &[[f64; 3]],
-    ) -> Result<Rates, SolveError> {
-        self.factor_at(solution)?;
-        let system = self.system();
+    /// `motion` (one [f64; 3] per node; only the Vessel nodes' entries are read):
+    /// du = -R_u^-1 R_x dx for this one direction, one column of the condensation, so its
+    /// cost does not grow with the number of Vessel nodes.
+    pub fn rates_along(&self, motion: &[[f64; 3]]) -> Result<Rates, SolveError> {
+        let (system, layout, resting) = (self.system, self.layout, self.resting());
         let vessel: Vec<bool> = system
             .nodes
             .iter()
@@ -337,58 +321,40 @@ impl Equilibrium {
             .map(|k| if vessel[k] { motion[k] } else { [0.0; 3] })
             .collect();
         let mut lengths = vec![0.0; system.elements.len()];
-        let m = system.unknowns.len();
-        if m == 0 {
-            return Ok(Rates { nodes, lengths });
-        }
-        let system = self.system();
-        let layout = &self.layout;
-        // R_x dx, element by element (rows: the equations at the element's ends).
-        let mut z = vec![0.0; m];
-        for (i, e) in system.elements.iter().enumerate() {
-            if !(vessel[e.fairlead] || vessel[e.anchor]) {
-                continue;
-            }
-            let state = &solution.elements[i];
-            let props = crate::catenary::LineProperties {
-                L: state.L,
-                ..e.properties
-            };
-            let g = state.force_gradients(&props);
-            for (row_node, block) in [(e.fairlead, &g.fairlead), (e.anchor, &g.anchor)] {
-                for (a, row) in block.iter().enumerate() {
-                    let Some(q) = layout.equation_row[row_node][a] else {
-                        continue;
-                    };
-                    if a == 2 && resting(&self.resting, row_node) {
+        self.condense(
+            1,
+            |_, z, rows| {
+                // R_x dx, element by element (rows: the equations at the element's ends).
+                for (i, e) in system.elements.iter().enumerate() {
+                    if !(vessel[e.fairlead] || vessel[e.anchor]) {
                         continue;
                     }
-                    for (col_node, sign) in [(e.fairlead, 1.0), (e.anchor, -1.0)] {
-                        if vessel[col_node] {
-                            let d = motion[col_node];
-                            z[q] += sign * row.iter().zip(&d).map(|(g, x)| g * x).sum::<f64>();
+                    self.gradients(i).for_each_block(e, |entry| {
+                        let Block::Position {
+                            row,
+                            column,
+                            sign,
+                            block,
+                        } = entry
+                        else {
+                            return;
+                        };
+                        if !vessel[column] {
+                            return;
                         }
-                    }
+                        let d = motion[column];
+                        for (a, entries) in block.iter().enumerate() {
+                            if let Some(q) = layout.element_row(resting, row, a) {
+                                z[q] +=
+                                    sign * entries.iter().zip(&d).map(|(g, x)| g * x).sum::<f64>();
+                                rows.push(q);
+                            }
+                        }
+                    });
                 }
-            }
-        }
-        self.jacobian
-            .solve(&mut z)
-            .map_err(|e| SolveError::BadInput {
-                message: format!("rates: {e}"),
-            })?;
-        for (node, columns) in layout.position_column.iter().enumerate() {
-            for (b, column) in columns.iter().enumerate() {
-                if let Some(c) = column {
-                    nodes[node][b] = -z[*c];
-                }
-            }
-        }
-        for (element, column) in layout.length_column.iter().enumerate() {
-            if let Some(c) = column {
-                lengths[element] = -z[*c];
-            }
-        }
+            },
+            |_, z| self.write_rates(z, &mut nodes, &mut lengths),
+        )?;
         Ok(Rates { nodes, lengths })
     }
 }

@@ -1,6 +1,6 @@
 //! Several rigid bodies (BODIES): the deck section and its errors, where a pose puts a body's
 //! nodes, each body's load, and the coupled body stiffness against central differences of
-//! the solver's own loads; the single body against the one-vessel K_body.
+//! the solver's own loads, for one body and for several.
 #![allow(non_snake_case)]
 #![allow(clippy::needless_range_loop)] // matrices read best with indices
 
@@ -8,7 +8,6 @@ use msqs::body::{body_loads, coupling, place_bodies, references};
 use msqs::deck::{self, BodyId};
 use msqs::equilibrium::Equilibrium;
 use msqs::model::{EnvironmentSettings, System};
-use msqs::stiffness::body_stiffness;
 use msqs::vessel::Pose;
 use serde_json::Value;
 
@@ -115,9 +114,9 @@ fn fd_coupled(system: &System, poses: &[Pose]) -> Vec<Vec<f64>> {
 fn analytic_coupled(system: &System, poses: &[Pose]) -> msqs::body::CoupledStiffness {
     let mut eq = Equilibrium::new(system.clone());
     place_bodies(&mut eq, poses).unwrap();
-    let s = eq.solve().unwrap();
+    eq.solve().unwrap();
     let refs = references(system, poses);
-    eq.coupled_stiffness(&s, &refs).unwrap()
+    eq.linearise().unwrap().coupled_stiffness(&refs).unwrap()
 }
 
 /// max |a - b| over each 6-row band of body i, relative to the largest |b| in that band,
@@ -181,7 +180,7 @@ fn three_bodies_coupled_stiffness_equals_central_differences() {
 }
 
 #[test]
-fn one_body_coupled_stiffness_is_the_vessel_k_body() {
+fn one_body_coupled_stiffness_equals_central_differences() {
     for (name, depth, q) in [
         (
             "OC3Hywind_MAP.dat",
@@ -199,19 +198,14 @@ fn one_body_coupled_stiffness_is_the_vessel_k_body() {
         assert_eq!(s.bodies.len(), 1, "{name}");
         assert_eq!(s.bodies[0].id, BodyId::Number(1));
         assert_eq!(s.bodies[0].nodes, s.vessel_nodes());
-        let p = pose(q);
-        let mut eq = Equilibrium::new(s.clone());
-        place_bodies(&mut eq, &[p]).unwrap();
-        let sol = eq.solve().unwrap_or_else(|e| panic!("{name}: {e}"));
-        let k_nodes = eq.vessel_stiffness(&sol).unwrap();
-        let old = body_stiffness(&k_nodes, &sol, &s, p.translation);
-        let new = eq
-            .coupled_stiffness(&sol, &[p.translation])
-            .unwrap()
-            .dense();
-        let old: Vec<Vec<f64>> = old.iter().map(|r| r.to_vec()).collect();
-        let rel = worst_relative(&new, &old);
-        assert!(rel <= 1e-12, "{name}: {rel:.2e}");
+        let poses = [pose(q)];
+        let analytic = analytic_coupled(&s, &poses).dense();
+        let differences = fd_coupled(&s, &poses);
+        let rel = worst_relative(&analytic, &differences);
+        assert!(
+            rel <= 1e-6,
+            "{name}: K_body differs from central differences by {rel:.2e}"
+        );
     }
 }
 
@@ -486,7 +480,7 @@ fn cli_farm_stiffness_equals_central_differences_of_poses() {
 }
 
 /// `rates_along` (one solve for one direction) against the per-coordinate rates of
-/// `vessel_stiffness_and_rates` summed along the same motion.
+/// `node_stiffness_and_rates` summed along the same motion.
 #[test]
 fn rates_along_a_motion_equal_the_sum_of_the_coordinate_rates() {
     for (name, depth) in [
@@ -497,13 +491,14 @@ fn rates_along_a_motion_equal_the_sum_of_the_coordinate_rates() {
     ] {
         let s = system(&deck_text(name), depth);
         let mut eq = Equilibrium::new(s.clone());
-        let sol = eq.solve().unwrap();
-        let k = eq.vessel_stiffness_and_rates(&sol, true).unwrap();
+        eq.solve().unwrap();
+        let linearisation = eq.linearise().unwrap();
+        let k = linearisation.node_stiffness_and_rates(true).unwrap();
         let mut motion = vec![[0.0; 3]; s.nodes.len()];
         for (j, &v) in k.nodes.iter().enumerate() {
             motion[v] = [0.3 + j as f64, -0.7 * j as f64, 0.2];
         }
-        let along = eq.rates_along(&sol, &motion).unwrap();
+        let along = linearisation.rates_along(&motion).unwrap();
         for node in 0..s.nodes.len() {
             for a in 0..3 {
                 let sum: f64 = (0..3 * k.nodes.len())

@@ -360,8 +360,7 @@ fn every_body_balances_at_rest_in_the_3x3_farms() {
 fn without_sharing_every_body_carries_the_lone_platforms_load() {
     let lone = system(farm::OC3_FOUR_LINE_SPAR.replace("depth", "-320").as_str());
     let s = Equilibrium::new(lone.clone()).solve().unwrap();
-    let vessels = lone.vessel_nodes();
-    let want = msqs::stiffness::body_load(&s, &lone, &vessels, [0.0; 3]);
+    let want = msqs::body::body_loads(&s, &lone, &[[0.0; 3]])[0];
     let f = generate(&spec(2, 3, false, false, false));
     let (sys, s, poses) = solve_moved(&f, &[]);
     for load in body_loads(&sys, &s, &poses) {
@@ -526,7 +525,7 @@ fn a_platform_deck_is_copied_per_body() {
     assert_eq!(d.lines.len(), 4 * one.elements.len());
     assert!(f.summary.balance.is_none());
     let s1 = Equilibrium::new(one.clone()).solve().unwrap();
-    let want = msqs::stiffness::body_load(&s1, &one, &one.vessel_nodes(), [0.0; 3]);
+    let want = msqs::body::body_loads(&s1, &one, &[[0.0; 3]])[0];
     let (sys, s, poses) = solve_moved(&f, &[]);
     for load in body_loads(&sys, &s, &poses) {
         for k in 0..6 {

@@ -3,10 +3,11 @@
 #![allow(non_snake_case)]
 #![allow(clippy::needless_range_loop)] // matrices read best with indices
 
+use msqs::body::body_loads;
 use msqs::deck;
 use msqs::equilibrium::{Equilibrium, Solution};
 use msqs::model::{EnvironmentSettings, System};
-use msqs::stiffness::{body_load, body_stiffness, NodeStiffness};
+use msqs::stiffness::NodeStiffness;
 use msqs::vessel::Pose;
 
 fn deck_text(name: &str) -> String {
@@ -105,7 +106,7 @@ fn fd_body_stiffness(system: &System, pose: &Pose) -> [[f64; 6]; 6] {
             eq.set_position(v, p).unwrap();
         }
         let s = eq.solve().unwrap();
-        body_load(&s, system, &vessels, t)
+        body_loads(&s, system, &[t])[0]
     };
     let mut K = [[0.0; 6]; 6];
     for j in 0..6 {
@@ -155,9 +156,16 @@ fn rotation_vector(w: [f64; 3]) -> [[f64; 3]; 3] {
 
 fn analytic(system: &System, pose: &Pose) -> (NodeStiffness, [[f64; 6]; 6], Equilibrium) {
     let (mut eq, _) = at_pose(system, pose);
-    let s = eq.solve().unwrap();
-    let k = eq.vessel_stiffness(&s).unwrap();
-    let body = body_stiffness(&k, &s, system, pose.translation);
+    eq.solve().unwrap();
+    let linearisation = eq.linearise().unwrap();
+    let k = linearisation.node_stiffness().unwrap();
+    // The system's one body (all Vessel nodes, reference point at the origin): moments about
+    // the displaced reference point, the pose's translation.
+    let dense = linearisation
+        .coupled_stiffness(&[pose.translation])
+        .unwrap()
+        .dense();
+    let body = std::array::from_fn(|i| std::array::from_fn(|j| dense[i][j]));
     (k, body, eq)
 }
 

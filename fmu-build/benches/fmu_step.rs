@@ -343,16 +343,15 @@ fn bench_direct() -> Row {
             equilibrium.set_position(v, p).expect("finite");
         }
         let solution = equilibrium.solve().expect("solve");
-        black_box(msqs::stiffness::body_load(
+        black_box(msqs::body::body_loads(
             &solution,
             &system,
-            &vessels,
-            [surge, 0.0, 0.0],
+            &[[surge, 0.0, 0.0]],
         ));
         fmi2Status_fmi2OK
     });
     Row {
-        mode: "(none: msqs::Equilibrium::solve + body_load, no FMU)",
+        mode: "(none: msqs::Equilibrium::solve + body_loads, no FMU)",
         reads: "6 platform loads".to_string(),
         median,
         low,

@@ -14,11 +14,11 @@ use fmi::fmi2::instance::{CoSimulation, Common};
 use fmi::fmi2::schema::Fmi2ModelDescription;
 use fmi::traits::FmiImport;
 
+use msqs::body::body_loads;
 use msqs::equilibrium::{Equilibrium, Solution};
 use msqs::fmi::instance::build_system;
 use msqs::fmi::variables::{BuildOptions, InputMode};
 use msqs::model::System;
-use msqs::stiffness::body_load;
 
 const DECK: &str = "OC3Hywind_MAP.dat";
 const SURGE: f64 = 10.0;
@@ -164,7 +164,7 @@ fn run(input_mode: InputMode) {
         }
     }
     if input_mode == InputMode::Pose {
-        let load = body_load(&d.solution, system, &vessels, [SURGE, 0.0, 0.0]);
+        let load = body_loads(&d.solution, system, &[[SURGE, 0.0, 0.0]])[0];
         let moment_scale = load[3..].iter().fold(0.0_f64, |m, x| m.max(x.abs()));
         for (dof, name) in ["Fx", "Fy", "Fz", "Mx", "My", "Mz"].iter().enumerate() {
             let scale = if dof < 3 { force_scale } else { moment_scale };

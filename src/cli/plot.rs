@@ -3,8 +3,7 @@
 use msqs::deck::NodeKind;
 use msqs::equilibrium::Solution;
 use msqs::model::System;
-
-use super::solve::global_profile;
+use msqs::profile::global_profile;
 
 const PANEL: f64 = 460.0; // drawing area of one panel [px]
 const MARGIN: f64 = 60.0; // room for axis labels [px]

@@ -6,10 +6,10 @@ use std::process::ExitCode;
 
 use clap::Args;
 use msqs::body::{body_loads, place_bodies, references, CoupledStiffness};
-use msqs::catenary::{profile_point, LineProperties};
 use msqs::deck::{self, BodyId, NodeKind};
-use msqs::equilibrium::{ElementState, Equilibrium, Solution};
+use msqs::equilibrium::{Equilibrium, Solution};
 use msqs::model::{EnvironmentSettings, System};
+use msqs::profile::global_point;
 use msqs::stiffness::NodeStiffness;
 use msqs::vessel::Pose;
 use serde::ser::SerializeSeq;
@@ -311,7 +311,10 @@ pub fn run(args: &SolveArgs) -> Result<ExitCode, String> {
                     args.deck.display()
                 ));
             }
-            let body = match equilibrium.coupled_stiffness(&solution, &references) {
+            let body = match equilibrium
+                .linearise()
+                .and_then(|l| l.coupled_stiffness(&references))
+            {
                 Ok(k) => k,
                 Err(e) => {
                     eprintln!("msqs: {}: stiffness: {e}", args.deck.display());
@@ -319,7 +322,7 @@ pub fn run(args: &SolveArgs) -> Result<ExitCode, String> {
                 }
             };
             let nodes = if which == "nodes" {
-                match equilibrium.vessel_stiffness(&solution) {
+                match equilibrium.linearise().and_then(|l| l.node_stiffness()) {
                     Ok(k) => Some(k),
                     Err(e) => {
                         eprintln!("msqs: {}: stiffness: {e}", args.deck.display());
@@ -486,52 +489,6 @@ fn print_stiffness(system: &System, k: &Stiffness) {
             outln!();
         }
     }
-}
-
-/// `n` points of an element's profile in global coordinates (Eq. 15).
-pub fn global_profile(
-    system: &System,
-    solution: &Solution,
-    index: usize,
-    n: usize,
-) -> Vec<[f64; 5]> {
-    (0..n)
-        .map(|k| global_point(system, solution, index, n, k))
-        .collect()
-}
-
-/// Point `k` of `n` (evenly spaced in s) of an element's profile in global coordinates:
-/// s, x, y, z, T.
-fn global_point(
-    system: &System,
-    solution: &Solution,
-    index: usize,
-    n: usize,
-    k: usize,
-) -> [f64; 5] {
-    let e = &system.elements[index];
-    let state: &ElementState = &solution.elements[index];
-    let props = LineProperties {
-        L: state.L,
-        ..e.properties
-    };
-    let anchor = solution.positions[e.anchor];
-    let s = state.L * k as f64 / (n - 1) as f64;
-    let q = profile_point(
-        state.solution.H,
-        state.solution.V,
-        state.solution.regime,
-        &props,
-        state.l,
-        s,
-    );
-    [
-        s,
-        anchor[0] + q.x * state.direction[0],
-        anchor[1] + q.x * state.direction[1],
-        anchor[2] + q.z,
-        q.T,
-    ]
 }
 
 fn solution_json<'a>(

@@ -5,7 +5,7 @@
 //! load -sum_j K_ij (dt_j, dphi_j) over the bodies j coupled to it (the coupled body stiffness's
 //! non-zero blocks; dphi_j the small global rotation of body j's Euler-angle rates); the
 //! solved Connect coordinates and lengths move by du = -R_u^-1 R_x dx for the seeded direction
-//! dx alone (one banded solve, `Equilibrium::rates_along`), and each element's results follow from its end-force sensitivities
+//! dx alone (one banded solve, `Linearisation::rates_along`), and each element's results follow from its end-force sensitivities
 //! (`ElementSolution::result_rates`). `K[i,j]` (a second derivative of the loads) and every
 //! output with respect to a parameter (in initialization mode: the unstretched lengths,
 //! depth, rho, g, the reference point) are internal central differences, Richardson-
@@ -215,12 +215,14 @@ impl Instance {
         for (k, &v) in self.index.vessel_nodes.iter().enumerate() {
             per_node[v] = [m.dx[3 * k], m.dx[3 * k + 1], m.dx[3 * k + 2]];
         }
-        let solution = self
-            .solution
-            .as_ref()
-            .ok_or_else(|| Failure::error(format!("{function}: there is no solution yet")))?;
+        if self.solution.is_none() {
+            return Err(Failure::error(format!(
+                "{function}: there is no solution yet"
+            )));
+        }
         self.equilibrium
-            .rates_along(solution, &per_node)
+            .linearise()
+            .and_then(|l| l.rates_along(&per_node))
             .map_err(|e| Failure::error(format!("{function}: {e}")))
     }
 

@@ -738,18 +738,21 @@ impl Instance {
         if !missing {
             return Ok(());
         }
-        let solution = self
-            .solution
-            .as_ref()
-            .ok_or_else(|| Failure::error(format!("{function}: there is no solution yet")))?;
+        if self.solution.is_none() {
+            return Err(Failure::error(format!(
+                "{function}: there is no solution yet"
+            )));
+        }
         let stiffness = |e: crate::equilibrium::SolveError| {
             Failure::error(format!("{function}: stiffness: {e}"))
         };
+        // The equilibrium's converged state is the last good solution's.
         match need {
             Need::Nodes => {
                 let nodes = self
                     .equilibrium
-                    .vessel_stiffness(solution)
+                    .linearise()
+                    .and_then(|l| l.node_stiffness())
                     .map_err(stiffness)?;
                 self.linearization
                     .get_or_insert_with(Default::default)
@@ -759,7 +762,8 @@ impl Instance {
                 let references = self.references_now();
                 let body = self
                     .equilibrium
-                    .coupled_stiffness(solution, &references)
+                    .linearise()
+                    .and_then(|l| l.coupled_stiffness(&references))
                     .map_err(stiffness)?;
                 self.linearization.get_or_insert_with(Default::default).body = Some(body);
             }

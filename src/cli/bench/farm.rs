@@ -115,14 +115,15 @@ pub fn measure(scene: &FarmScene, budget: Budget) -> Result<FarmResult, String> 
     let loads = body_loads(&solution, system, &references);
     debug_assert_eq!(loads.len(), n);
     // (The coupling structure is found once per system, as the FMU keeps it.)
-    eq.body_structure();
+    eq.find_structure();
     let mut blocks = 0;
     let stiffness = time_each(
         budget.batches,
         || eq.clone(),
         |e| {
             let k = e
-                .coupled_stiffness(&solution, &references)
+                .linearise()
+                .and_then(|l| l.coupled_stiffness(&references))
                 .map_err(|err| fail("stiffness", &err))?;
             blocks = k.coupled.iter().map(Vec::len).sum();
             Ok(())
