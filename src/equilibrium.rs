@@ -3,7 +3,6 @@
 //! analytic Jacobian (chain rule through each element's converged end-force derivatives),
 //! globalised by a backtracking line search, on a banded matrix ordered along the node graph so
 //! that a chain costs linearly in its length. Warm-started from the previous solution.
-#![allow(non_snake_case)]
 
 use crate::banded::{bandwidths, reverse_cuthill_mckee, BandedError, BandedMatrix};
 use crate::catenary::LineProperties;
@@ -12,6 +11,7 @@ use crate::model::{Axis, System, Unknown};
 
 /// One element at the solution: its spans, horizontal direction and forces.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[allow(non_snake_case)] // L: the paper's unstretched length
 pub struct ElementState {
     /// Horizontal span l [m].
     pub l: f64,
@@ -43,6 +43,7 @@ impl ElementState {
     /// anchor position enters with the opposite sign) and with the unstretched length: the
     /// chain rule through the element's end-force sensitivities and the direction psi
     /// (Eqs. 12-16).
+    #[allow(non_snake_case)] // H, dH, dV, ...: the paper's end forces
     pub fn force_gradients(&self, props: &LineProperties) -> ForceGradients {
         let s = self.solution.sensitivity(props);
         let [ex, ey] = self.direction;
@@ -136,6 +137,7 @@ impl ForceGradients {
     /// derivative with respect to the length. Every linearisation (the Newton Jacobian, the
     /// predictor, the stiffness, the rates) walks an element's entries through this one
     /// function, with the resting-node rule of [`Layout::element_row`].
+    #[allow(non_snake_case)] // dL: d/dL
     pub(crate) fn for_each_block(
         &self,
         e: &crate::model::Element,
@@ -513,6 +515,7 @@ pub(crate) struct Converged {
 /// An element's last accepted state, from which the next solve of it starts: its forces moved
 /// to first order by its stiffness, (H, V) + K (dl, dh).
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[allow(non_snake_case)] // H, V, K: the paper's forces and the element stiffness
 pub struct WarmStart {
     pub l: f64,
     pub h: f64,
@@ -535,6 +538,7 @@ pub struct WarmState {
 }
 
 impl WarmStart {
+    #[allow(non_snake_case)] // H, V: the paper's forces
     fn guess(&self, l: f64, h: f64) -> (f64, f64) {
         let (dl, dh) = (l - self.l, h - self.h);
         let H = self.H + self.K[0][0] * dl + self.K[0][1] * dh;
@@ -788,9 +792,13 @@ impl Equilibrium {
         }
     }
 
+    /// Newton's method from `x` (or from `predicted`, after a vessel move) with the natural
+    /// monotonicity line search, until the residual is below the tolerance (or at the
+    /// rounding floor, [`Self::at_floor`]); `jacobian` holds the converged state's
+    /// factorisation on entry and the last iterate's Jacobian on return.
     fn newton(
         &mut self,
-        mut x: Vec<f64>,
+        x: Vec<f64>,
         predicted: Option<Vec<f64>>,
         jacobian: &mut BandedMatrix,
         scratch: &mut [BandedMatrix; 2],
@@ -798,66 +806,38 @@ impl Equilibrium {
         let settings = self.system.settings;
         let n = self.system.unknowns.len();
         let [spare, third] = scratch;
-        let mut iterations = 0;
         let mut step = vec![0.0; n];
-        let mut trial_step = vec![0.0; n];
         // `trial_step` holds the simplified Newton correction at x (with the previous
-        // iterate's factorisation), from the chord step or the line search.
-        let mut simplified = false;
-        // After a vessel move: from the prediction, try one chord step with the converged
-        // state's factorisation (made by the predictor) before factoring anew.
-        let mut eval = match predicted {
-            Some(p) => match self.evaluate(&p, Some(spare)) {
-                Ok(e) => {
-                    x = p;
-                    match self.chord_step(&x, &e, jacobian, third, &mut step, &mut trial_step) {
-                        Some((next, t)) => {
-                            x = next;
-                            iterations = 1;
-                            simplified = true;
-                            std::mem::swap(jacobian, third);
-                            t
-                        }
-                        None => {
-                            std::mem::swap(jacobian, spare);
-                            e
-                        }
-                    }
-                }
-                Err(_) => self.evaluate(&x, Some(jacobian))?,
-            },
-            None => self.evaluate(&x, Some(jacobian))?,
-        };
+        // iterate's factorisation), from the chord step or the line search; `simplified`
+        // says whether it does.
+        let mut trial_step = vec![0.0; n];
+        let (mut x, mut eval, mut iterations, mut simplified) = self.first_iterate(
+            x,
+            predicted,
+            jacobian,
+            spare,
+            third,
+            &mut step,
+            &mut trial_step,
+        )?;
         // The last element force change of a Newton correction at the rounding floor [-].
         let mut floor_change = f64::INFINITY;
-        let outcome = loop {
+        loop {
             let (residual, _) = self.residual_norm(&eval);
             let floor = eval.rounding_floor / eval.force_scale;
             let mut step_ready = false;
             if residual <= settings.tolerance.max(floor) {
-                // Below the tolerance: converged. At the rounding floor above it, the node
-                // residuals no longer bound the error: along a long chain of stiff segments
-                // each node's imbalance is at the floor, but the element forces are off by
-                // their sum. Converged there only once the Newton correction at x changes no
-                // element's end forces by more than the tolerance (relative to the force
-                // scale), or stops shrinking (then it is rounding as well).
-                // (The simplified correction at x, if at hand, saves a factorisation; it agrees
-                // with Newton's to first order.)
-                let converged = residual <= settings.tolerance || n == 0 || {
-                    let correction = if simplified {
-                        &trial_step
-                    } else {
-                        if let Err(e) = self.newton_step(&x, &eval, jacobian, &mut step) {
-                            break Err(e);
-                        }
-                        step_ready = true;
-                        &step
-                    };
-                    let change = self.element_force_change(&eval, correction) / eval.force_scale;
-                    let done = change <= settings.tolerance || change > 0.5 * floor_change;
-                    floor_change = change;
-                    done
-                };
+                let converged = residual <= settings.tolerance
+                    || n == 0
+                    || self.at_floor(
+                        &x,
+                        &eval,
+                        simplified.then_some(&trial_step[..]),
+                        jacobian,
+                        &mut step,
+                        &mut step_ready,
+                        &mut floor_change,
+                    )?;
                 if converged {
                     self.accept(&x, &eval);
                     // (Its Jacobian, the iteration's last, goes in when the solve returns.)
@@ -867,70 +847,158 @@ impl Equilibrium {
                         resting: eval.resting.clone(),
                         jacobian: BandedMatrix::new(0, 0, 0),
                     });
-                    break self.finish(eval, iterations, residual);
+                    return self.finish(eval, iterations, residual);
                 }
             }
             if iterations >= settings.max_iterations {
-                break Err(self.no_convergence(&eval, iterations));
+                return Err(self.no_convergence(&eval, iterations));
             }
             iterations += 1;
             if !step_ready {
-                if let Err(e) = self.newton_step(&x, &eval, jacobian, &mut step) {
-                    break Err(e);
-                }
+                self.newton_step(&x, &eval, jacobian, &mut step)?;
             }
-            let step_norm = norm(&step);
-            let mut alpha = self.length_step_limit(&x, &step);
-            // A node near the seabed (within NEAR_SEABED of the depth) that the step would
-            // take below it: the step is cut where the first one lands, and the trials are
-            // projected onto the seabed for nodes near it. A node far above it is left to the
-            // line search (a Newton step from a poor start often overshoots the seabed by far;
-            // cutting there would cost a full evaluation of a far trial), until it comes near.
-            let seabed = -self.system.environment.depth;
-            let near = seabed + NEAR_SEABED * self.system.environment.depth;
-            for &c in &self.contact_columns {
-                if step[c] < 0.0 && x[c] > seabed && x[c] <= near && x[c] + step[c] < seabed {
-                    alpha = alpha.min((x[c] - seabed) / -step[c]);
-                }
-            }
-            let mut accepted = None;
-            let mut last_error = None;
-            for _ in 0..30 {
-                let mut trial: Vec<f64> = x.iter().zip(&step).map(|(a, d)| a + alpha * d).collect();
-                self.project_near(&x, &mut trial);
-                match self.evaluate(&trial, Some(spare)) {
-                    Ok(t) => {
-                        // Natural monotonicity test (Deuflhard): the trial residual, mapped
-                        // through this iterate's Jacobian, must give a shorter Newton step.
-                        for (s, r) in trial_step.iter_mut().zip(&t.residual) {
-                            *s = -r;
-                        }
-                        let solved = jacobian.solve(&mut trial_step).is_ok();
-                        let shorter =
-                            solved && norm(&trial_step) <= (1.0 - alpha / 2.0) * step_norm;
-                        let floor = t.rounding_floor / t.force_scale;
-                        if shorter || self.residual_norm(&t).0 <= settings.tolerance.max(floor) {
-                            simplified = solved;
-                            accepted = Some((trial, t));
-                            break;
-                        }
-                    }
-                    Err(e) => last_error = Some(e),
-                }
-                alpha *= 0.5;
-            }
-            let Some((trial, trial_eval)) = accepted else {
-                if let Some(e) = last_error {
-                    break Err(self.diagnose(&eval, e));
-                }
-                break Err(self.no_convergence(&eval, iterations));
-            };
+            let (trial, trial_eval, solved) = self.line_search(
+                &x,
+                &eval,
+                &step,
+                jacobian,
+                spare,
+                &mut trial_step,
+                iterations,
+            )?;
+            simplified = solved;
             x = trial;
             eval = trial_eval;
             std::mem::swap(jacobian, spare);
             self.accept(&x, &eval);
+        }
+    }
+
+    /// The first iterate of [`newton`](Self::newton): after a vessel move, the prediction,
+    /// and from there one chord step with the converged state's factorisation (made by the
+    /// predictor) if it passes the monotonicity test; otherwise `x`. Returns the iterate, its
+    /// evaluation (its Jacobian in `jacobian`), the iterations taken and whether
+    /// `trial_step` holds the simplified correction there.
+    #[allow(clippy::too_many_arguments)] // the iteration's work arrays
+    fn first_iterate(
+        &mut self,
+        x: Vec<f64>,
+        predicted: Option<Vec<f64>>,
+        jacobian: &mut BandedMatrix,
+        spare: &mut BandedMatrix,
+        third: &mut BandedMatrix,
+        step: &mut [f64],
+        trial_step: &mut [f64],
+    ) -> Result<(Vec<f64>, Evaluation, usize, bool), SolveError> {
+        let Some(p) = predicted else {
+            let eval = self.evaluate(&x, Some(jacobian))?;
+            return Ok((x, eval, 0, false));
         };
-        outcome
+        let Ok(e) = self.evaluate(&p, Some(spare)) else {
+            let eval = self.evaluate(&x, Some(jacobian))?;
+            return Ok((x, eval, 0, false));
+        };
+        match self.chord_step(&p, &e, jacobian, third, step, trial_step) {
+            Some((next, t)) => {
+                std::mem::swap(jacobian, third);
+                Ok((next, t, 1, true))
+            }
+            None => {
+                std::mem::swap(jacobian, spare);
+                Ok((p, e, 0, false))
+            }
+        }
+    }
+
+    /// Below the tolerance: converged. At the rounding floor above it, the node residuals no
+    /// longer bound the error: along a long chain of stiff segments each node's imbalance is
+    /// at the floor, but the element forces are off by their sum. Converged there only once
+    /// the Newton correction at x changes no element's end forces by more than the tolerance
+    /// (relative to the force scale), or stops shrinking (then it is rounding as well). The
+    /// simplified correction at x (`simplified`), if at hand, saves a factorisation; it agrees
+    /// with Newton's to first order. Otherwise the Newton step goes into `step` and
+    /// `step_ready` says so.
+    #[allow(clippy::too_many_arguments)] // the iteration's work arrays
+    fn at_floor(
+        &self,
+        x: &[f64],
+        eval: &Evaluation,
+        simplified: Option<&[f64]>,
+        jacobian: &mut BandedMatrix,
+        step: &mut [f64],
+        step_ready: &mut bool,
+        floor_change: &mut f64,
+    ) -> Result<bool, SolveError> {
+        let correction = match simplified {
+            Some(trial_step) => trial_step,
+            None => {
+                self.newton_step(x, eval, jacobian, step)?;
+                *step_ready = true;
+                &*step
+            }
+        };
+        let tolerance = self.system.settings.tolerance;
+        let change = self.element_force_change(eval, correction) / eval.force_scale;
+        let done = change <= tolerance || change > 0.5 * *floor_change;
+        *floor_change = change;
+        Ok(done)
+    }
+
+    /// The backtracking line search along the Newton `step` from `x`: the first trial (of
+    /// at most 30, halving) that passes the natural monotonicity test (Deuflhard: the trial
+    /// residual, mapped through this iterate's Jacobian, gives a shorter Newton step) or
+    /// converges. Returns the trial, its evaluation (its Jacobian in `spare`) and whether
+    /// `trial_step` holds its simplified correction.
+    #[allow(clippy::too_many_arguments)] // the iteration's work arrays
+    fn line_search(
+        &self,
+        x: &[f64],
+        eval: &Evaluation,
+        step: &[f64],
+        jacobian: &BandedMatrix,
+        spare: &mut BandedMatrix,
+        trial_step: &mut [f64],
+        iterations: usize,
+    ) -> Result<(Vec<f64>, Evaluation, bool), SolveError> {
+        let tolerance = self.system.settings.tolerance;
+        let step_norm = norm(step);
+        let mut alpha = self.length_step_limit(x, step);
+        // A node near the seabed (within NEAR_SEABED of the depth) that the step would take
+        // below it: the step is cut where the first one lands, and the trials are projected
+        // onto the seabed for nodes near it. A node far above it is left to the line search (a
+        // Newton step from a poor start often overshoots the seabed by far; cutting there
+        // would cost a full evaluation of a far trial), until it comes near.
+        let seabed = -self.system.environment.depth;
+        let near = seabed + NEAR_SEABED * self.system.environment.depth;
+        for &c in &self.contact_columns {
+            if step[c] < 0.0 && x[c] > seabed && x[c] <= near && x[c] + step[c] < seabed {
+                alpha = alpha.min((x[c] - seabed) / -step[c]);
+            }
+        }
+        let mut last_error = None;
+        for _ in 0..30 {
+            let mut trial: Vec<f64> = x.iter().zip(step).map(|(a, d)| a + alpha * d).collect();
+            self.project_near(x, &mut trial);
+            match self.evaluate(&trial, Some(spare)) {
+                Ok(t) => {
+                    for (s, r) in trial_step.iter_mut().zip(&t.residual) {
+                        *s = -r;
+                    }
+                    let solved = jacobian.solve(trial_step).is_ok();
+                    let shorter = solved && norm(trial_step) <= (1.0 - alpha / 2.0) * step_norm;
+                    let floor = t.rounding_floor / t.force_scale;
+                    if shorter || self.residual_norm(&t).0 <= tolerance.max(floor) {
+                        return Ok((trial, t, solved));
+                    }
+                }
+                Err(e) => last_error = Some(e),
+            }
+            alpha *= 0.5;
+        }
+        Err(match last_error {
+            Some(e) => self.diagnose(eval, e),
+            None => self.no_convergence(eval, iterations),
+        })
     }
 
     /// Pseudo-transient continuation (Kelley and Keyes 1998), the fallback when Newton from
@@ -1103,6 +1171,7 @@ impl Equilibrium {
     /// The largest change of any element's end forces (H, V, H_A, V_A) that the correction
     /// `step` (in column order) would make, to first order through the element sensitivities
     /// at `eval`, plus the tension times the horizontal rotation of the element [N].
+    #[allow(non_snake_case)] // dL: d/dL
     fn element_force_change(&self, eval: &Evaluation, step: &[f64]) -> f64 {
         let layout = &self.layout;
         let moved = |node: usize| -> [f64; 3] {

@@ -1,7 +1,6 @@
 //! `System`: nodes, elements and environment in SI units, validated, with the list of unknowns
 //! (every `#` position coordinate and every `#` unstretched length) and equations (the force
 //! balance, paper Eq. 16, of every node axis whose external force is given).
-#![allow(non_snake_case)]
 
 use crate::catenary::LineProperties;
 use crate::deck::{self, Deck, Height, NodeKind, Value};
@@ -230,64 +229,10 @@ impl System {
         for n in &deck.nodes {
             nodes.push(convert_node(n, &env, warnings)?);
         }
-        if let Some((ids, line)) = &deck.options.no_node_contact {
-            for &id in ids {
-                let Some(node) = nodes.iter_mut().find(|n| n.id == id) else {
-                    return Err(ModelError::BadNode {
-                        node: id,
-                        message: format!(
-                            "`no_node_contact` (SOLVER OPTIONS, line {line}) names node {id}, \
-                             which the deck does not have"
-                        ),
-                    });
-                };
-                node.seabed_contact = false;
-            }
-            if ids.is_empty() {
-                nodes.iter_mut().for_each(|n| n.seabed_contact = false);
-            }
-        }
+        apply_no_node_contact(&deck.options, &mut nodes)?;
         let mut elements = Vec::with_capacity(deck.lines.len());
         for line in &deck.lines {
-            let t = &deck.line_types[line.line_type];
-            let (L, length_iterated) = match line.unstretched_length {
-                Value::Fixed(L) => (L, false),
-                Value::Iterated { guess: Some(L) } => (L, true),
-                Value::Iterated { guess: None } => {
-                    // No guess: the chord between the deck positions, plus 1 %.
-                    let (a, b) = (&nodes[line.anchor].position, &nodes[line.fairlead].position);
-                    let chord = distance(a, b);
-                    warnings.push(format!(
-                        "element {}: no guess for the unstretched length; starting from 1.01 x \
-                         the chord = {:.3} m",
-                        line.id,
-                        1.01 * chord
-                    ));
-                    (1.01 * chord, true)
-                }
-            };
-            let anchor = &nodes[line.anchor];
-            let omit_contact = line.has_flag("omit_contact");
-            let on_seabed = !omit_contact
-                && !anchor.iterated[2]
-                && (anchor.position[2] + env.depth).abs() <= ON_SEABED * env.depth;
-            let properties = LineProperties {
-                L,
-                EA: t.axial_stiffness(),
-                W: t.weight_per_length(env.rho, env.g),
-                CB: t.seabed_friction,
-                anchor_on_seabed: on_seabed,
-            };
-            check_line(line.id, &properties)?;
-            elements.push(Element {
-                id: line.id,
-                anchor: line.anchor,
-                fairlead: line.fairlead,
-                properties,
-                length_iterated,
-                omit_contact,
-                line_type: t.name.clone(),
-            });
+            elements.push(convert_line(&deck, line, &nodes, &env, warnings)?);
         }
         let (unknowns, equations) = unknowns_and_equations(&nodes, &elements);
         let bodies = if deck.bodies.is_empty() {
@@ -315,21 +260,23 @@ impl System {
             equations,
             settings: settings_from(&deck.options, warnings),
         };
-        if system.unknowns.len() != system.equations.len() {
-            return Err(ModelError::CountMismatch {
-                unknowns: system
-                    .unknowns
-                    .iter()
-                    .map(|u| system.describe(*u))
-                    .collect(),
-                equations: system
-                    .equations
-                    .iter()
-                    .map(|e| format!("node {} F{}", system.nodes[e.node].id, e.axis.name()))
-                    .collect(),
-            });
-        }
+        system.check_counts()?;
         Ok(system)
+    }
+
+    /// Unknowns and equations must be as many.
+    fn check_counts(&self) -> Result<(), ModelError> {
+        if self.unknowns.len() == self.equations.len() {
+            return Ok(());
+        }
+        Err(ModelError::CountMismatch {
+            unknowns: self.unknowns.iter().map(|u| self.describe(*u)).collect(),
+            equations: self
+                .equations
+                .iter()
+                .map(|e| format!("node {} F{}", self.nodes[e.node].id, e.axis.name()))
+                .collect(),
+        })
     }
 
     /// An unknown in words, e.g. "node 2 X" or "element 3 L".
@@ -453,6 +400,84 @@ fn distance(a: &[f64; 3], b: &[f64; 3]) -> f64 {
     ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
 }
 
+/// The deck's `no_node_contact` option: no seabed contact for the nodes it names (for all
+/// nodes if it names none).
+fn apply_no_node_contact(
+    options: &deck::SolverOptions,
+    nodes: &mut [Node],
+) -> Result<(), ModelError> {
+    let Some((ids, line)) = &options.no_node_contact else {
+        return Ok(());
+    };
+    for &id in ids {
+        let Some(node) = nodes.iter_mut().find(|n| n.id == id) else {
+            return Err(ModelError::BadNode {
+                node: id,
+                message: format!(
+                    "`no_node_contact` (SOLVER OPTIONS, line {line}) names node {id}, which the \
+                     deck does not have"
+                ),
+            });
+        };
+        node.seabed_contact = false;
+    }
+    if ids.is_empty() {
+        nodes.iter_mut().for_each(|n| n.seabed_contact = false);
+    }
+    Ok(())
+}
+
+/// One deck line as an element: its line type's properties in SI units, its unstretched
+/// length (or the guess of an iterated one) and whether it starts on the seabed.
+#[allow(non_snake_case)] // L: the paper's unstretched length
+fn convert_line(
+    deck: &Deck,
+    line: &deck::Line,
+    nodes: &[Node],
+    env: &Environment,
+    warnings: &mut Vec<String>,
+) -> Result<Element, ModelError> {
+    let t = &deck.line_types[line.line_type];
+    let (L, length_iterated) = match line.unstretched_length {
+        Value::Fixed(L) => (L, false),
+        Value::Iterated { guess: Some(L) } => (L, true),
+        Value::Iterated { guess: None } => {
+            // No guess: the chord between the deck positions, plus 1 %.
+            let (a, b) = (&nodes[line.anchor].position, &nodes[line.fairlead].position);
+            let chord = distance(a, b);
+            warnings.push(format!(
+                "element {}: no guess for the unstretched length; starting from 1.01 x the \
+                 chord = {:.3} m",
+                line.id,
+                1.01 * chord
+            ));
+            (1.01 * chord, true)
+        }
+    };
+    let anchor = &nodes[line.anchor];
+    let omit_contact = line.has_flag("omit_contact");
+    let on_seabed = !omit_contact
+        && !anchor.iterated[2]
+        && (anchor.position[2] + env.depth).abs() <= ON_SEABED * env.depth;
+    let properties = LineProperties {
+        L,
+        EA: t.axial_stiffness(),
+        W: t.weight_per_length(env.rho, env.g),
+        CB: t.seabed_friction,
+        anchor_on_seabed: on_seabed,
+    };
+    check_line(line.id, &properties)?;
+    Ok(Element {
+        id: line.id,
+        anchor: line.anchor,
+        fairlead: line.fairlead,
+        properties,
+        length_iterated,
+        omit_contact,
+        line_type: t.name.clone(),
+    })
+}
+
 fn resolve_environment(
     deck: &Deck,
     settings: &EnvironmentSettings,
@@ -512,6 +537,38 @@ fn convert_node(
             ),
         });
     }
+    let position = initial_position(n.id, &coordinates, env, warnings);
+    let force = given_forces(n, &iterated, warnings);
+    if let Some(z) = z.number() {
+        if z < -env.depth * (1.0 + ON_SEABED) {
+            return Err(ModelError::BelowSeabed {
+                node: n.id,
+                z,
+                depth: env.depth,
+            });
+        }
+    }
+    check_finite(n, &position, &force)?;
+    Ok(Node {
+        id: n.id,
+        kind: n.kind,
+        position,
+        iterated,
+        mass: n.mass,
+        displaced_volume: n.displaced_volume,
+        force,
+        seabed_contact: n.kind == NodeKind::Connect && iterated[2],
+    })
+}
+
+/// The deck position, or the guess of a solved coordinate: the deck's, else 0 for x and y
+/// and half the depth down for z (with a warning).
+fn initial_position(
+    id: usize,
+    coordinates: &[Value; 3],
+    env: &Environment,
+    warnings: &mut Vec<String>,
+) -> [f64; 3] {
     let mut position = [0.0; 3];
     let mut missing_guess = false;
     for (k, c) in coordinates.iter().enumerate() {
@@ -529,10 +586,20 @@ fn convert_node(
     }
     if missing_guess {
         warnings.push(format!(
-            "node {}: no guess for a solved coordinate; starting from ({}, {}, {}) m",
-            n.id, position[0], position[1], position[2]
+            "node {id}: no guess for a solved coordinate; starting from ({}, {}, {}) m",
+            position[0], position[1], position[2]
         ));
     }
+    position
+}
+
+/// The external force per axis: the deck's number, `None` for a reaction (`#`), 0 for a `#`
+/// force on a solved coordinate (a free node, with a warning).
+fn given_forces(
+    n: &deck::Node,
+    iterated: &[bool; 3],
+    warnings: &mut Vec<String>,
+) -> [Option<f64>; 3] {
     let forces = [n.fx, n.fy, n.fz];
     let mut force = [None; 3];
     for k in 0..3 {
@@ -554,24 +621,23 @@ fn convert_node(
             Value::Iterated { .. } => None,
         };
     }
-    if let Some(z) = z.number() {
-        if z < -env.depth * (1.0 + ON_SEABED) {
-            return Err(ModelError::BelowSeabed {
-                node: n.id,
-                z,
-                depth: env.depth,
-            });
-        }
-    }
-    // The parser takes finite numbers only, but a `repeat` copy (x cos a + y sin a) of values
-    // near f64::MAX can overflow.
+    force
+}
+
+/// Position, given forces, mass and volume must be finite. The parser takes finite numbers
+/// only, but a `repeat` copy (x cos a + y sin a) of values near f64::MAX can overflow.
+fn check_finite(
+    n: &deck::Node,
+    position: &[f64; 3],
+    force: &[Option<f64>; 3],
+) -> Result<(), ModelError> {
     let given_forces = ["FX", "FY", "FZ"]
         .into_iter()
-        .zip(force)
+        .zip(*force)
         .filter_map(|(name, f)| f.map(|f| (name, f)));
     for (name, value) in ["X", "Y", "Z"]
         .into_iter()
-        .zip(position)
+        .zip(*position)
         .chain(given_forces)
     {
         if !value.is_finite() {
@@ -592,16 +658,7 @@ fn convert_node(
             });
         }
     }
-    Ok(Node {
-        id: n.id,
-        kind: n.kind,
-        position,
-        iterated,
-        mass: n.mass,
-        displaced_volume: n.displaced_volume,
-        force,
-        seabed_contact: n.kind == NodeKind::Connect && iterated[2],
-    })
+    Ok(())
 }
 
 fn check_line(id: usize, p: &LineProperties) -> Result<(), ModelError> {

@@ -1,5 +1,4 @@
 //! `msqs solve DECK` and `msqs check DECK`.
-#![allow(non_snake_case)]
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -302,63 +301,116 @@ pub fn run(args: &SolveArgs) -> Result<ExitCode, String> {
         }
     };
     let loads = body_loads(&solution, equilibrium.system(), &references);
-    let stiffness = match &args.stiffness {
-        None => None,
-        Some(which) => {
-            if equilibrium.system().bodies.is_empty() {
-                return Err(format!(
-                    "{}: --stiffness needs Vessel nodes; this deck has none",
-                    args.deck.display()
-                ));
-            }
-            let body = match equilibrium
-                .linearise()
-                .and_then(|l| l.coupled_stiffness(&references))
-            {
-                Ok(k) => k,
-                Err(e) => {
-                    eprintln!("msqs: {}: stiffness: {e}", args.deck.display());
-                    return Ok(ExitCode::from(1));
-                }
-            };
-            let nodes = if which == "nodes" {
-                match equilibrium.linearise().and_then(|l| l.node_stiffness()) {
-                    Ok(k) => Some(k),
-                    Err(e) => {
-                        eprintln!("msqs: {}: stiffness: {e}", args.deck.display());
-                        return Ok(ExitCode::from(1));
-                    }
-                }
-            } else {
-                None
-            };
-            Some(Stiffness { body, nodes })
-        }
+    let stiffness = match stiffness(args, &mut equilibrium, &references)? {
+        Ok(k) => k,
+        Err(code) => return Ok(code),
     };
     let system = equilibrium.system();
     if let Some((path, format)) = plot {
-        let svg = super::plot::svg(system, &solution, &args.deck.display().to_string());
-        let bytes = match format {
-            PlotFormat::Svg => svg.into_bytes(),
-            #[cfg(feature = "png")]
-            PlotFormat::Png => super::png::png(&svg).map_err(|e| format!("--plot: {e}"))?,
-        };
-        std::fs::write(path, bytes).map_err(|e| format!("cannot write {}: {e}", path.display()))?;
-        eprintln!("msqs: wrote the profile plot to {}", path.display());
+        write_plot(path, format, system, &solution, &args.deck)?;
     }
+    let results = Results {
+        system,
+        solution: &solution,
+        references: &references,
+        loads: &loads,
+        stiffness: stiffness.as_ref(),
+    };
     if args.json {
-        let mut out = solution_json(system, &solution, args.profile);
+        results.print_json(args.profile);
+    } else {
+        print_tables(system, &solution, args.profile);
+        print_loads(system, &references, &loads);
+        if let Some(k) = &stiffness {
+            print_stiffness(system, k);
+        }
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// The stiffness `--stiffness` asks for at the solution: the coupled body stiffness, and
+/// K_nodes for `nodes`. The inner Err is the exit code after a failed linearisation (said on
+/// stderr).
+fn stiffness(
+    args: &SolveArgs,
+    equilibrium: &mut Equilibrium,
+    references: &[[f64; 3]],
+) -> Result<Result<Option<Stiffness>, ExitCode>, String> {
+    let Some(which) = &args.stiffness else {
+        return Ok(Ok(None));
+    };
+    if equilibrium.system().bodies.is_empty() {
+        return Err(format!(
+            "{}: --stiffness needs Vessel nodes; this deck has none",
+            args.deck.display()
+        ));
+    }
+    let failed = |e: msqs::equilibrium::SolveError| {
+        eprintln!("msqs: {}: stiffness: {e}", args.deck.display());
+        ExitCode::from(1)
+    };
+    let body = match equilibrium
+        .linearise()
+        .and_then(|l| l.coupled_stiffness(references))
+    {
+        Ok(k) => k,
+        Err(e) => return Ok(Err(failed(e))),
+    };
+    let nodes = if which == "nodes" {
+        match equilibrium.linearise().and_then(|l| l.node_stiffness()) {
+            Ok(k) => Some(k),
+            Err(e) => return Ok(Err(failed(e))),
+        }
+    } else {
+        None
+    };
+    Ok(Ok(Some(Stiffness { body, nodes })))
+}
+
+/// `--plot FILE`: the profile plot as SVG or PNG.
+fn write_plot(
+    path: &Path,
+    format: PlotFormat,
+    system: &System,
+    solution: &Solution,
+    deck: &Path,
+) -> Result<(), String> {
+    let svg = super::plot::svg(system, solution, &deck.display().to_string());
+    let bytes = match format {
+        PlotFormat::Svg => svg.into_bytes(),
+        #[cfg(feature = "png")]
+        PlotFormat::Png => super::png::png(&svg).map_err(|e| format!("--plot: {e}"))?,
+    };
+    std::fs::write(path, bytes).map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+    eprintln!("msqs: wrote the profile plot to {}", path.display());
+    Ok(())
+}
+
+/// What `msqs solve` prints.
+struct Results<'a> {
+    system: &'a System,
+    solution: &'a Solution,
+    references: &'a [[f64; 3]],
+    loads: &'a [[f64; 6]],
+    stiffness: Option<&'a Stiffness>,
+}
+
+impl Results<'_> {
+    /// `--json`: the solution, each body's reference point and load, and the stiffness.
+    fn print_json(&self, profile: Option<usize>) {
+        let system = self.system;
+        let mut out = solution_json(system, self.solution, profile);
         out.fields["bodies"] = json!(system
             .bodies
             .iter()
-            .zip(&references)
-            .zip(&loads)
+            .zip(self.references)
+            .zip(self.loads)
             .map(|((b, r), load)| json!({"id": body_id_json(&b.id), "reference": r, "load": load}))
             .collect::<Vec<_>>());
-        if let [load] = loads.as_slice() {
+        if let [load] = self.loads {
             out.fields["body_load"] = json!(load);
         }
-        if let Some(k) = &stiffness {
+        if let Some(k) = self.stiffness {
             let mut block = json!({
                 "body": k.body.dense(),
                 "body_ids": system.bodies.iter().map(|b| body_id_json(&b.id)).collect::<Vec<_>>(),
@@ -374,14 +426,7 @@ pub fn run(args: &SolveArgs) -> Result<ExitCode, String> {
             out.fields["stiffness"] = block;
         }
         super::output::json(&out);
-    } else {
-        print_tables(system, &solution, args.profile);
-        print_loads(system, &references, &loads);
-        if let Some(k) = &stiffness {
-            print_stiffness(system, k);
-        }
     }
-    Ok(ExitCode::SUCCESS)
 }
 
 /// The stiffness at a solution, for printing.
@@ -605,6 +650,25 @@ fn print_tables(system: &System, s: &Solution, profile: Option<usize>) {
         env.g
     );
     outln!();
+    print_elements(system, s);
+    outln!();
+    print_nodes(system, s);
+    outln!();
+    if s.iterations == 0 {
+        outln!("solver: no outer loop needed (no Connect nodes, no iterated lengths)");
+    } else {
+        outln!(
+            "solver: {} outer Newton iterations, largest node residual {:.2e} of the force scale {:.4e} N",
+            s.iterations, s.residual, s.force_scale
+        );
+    }
+    if let Some(n) = profile {
+        print_profiles(system, s, n);
+    }
+}
+
+/// The element table: spans, length, end forces, lay length, tensions, regime.
+fn print_elements(system: &System, s: &Solution) {
     outln!(
         "{:>4} {:>5} {:>5} {:>10} {:>10} {:>10} {:>13} {:>13} {:>13} {:>13} {:>9} {:>13} {:>13}  regime",
         "elem", "anch", "fair", "l [m]", "h [m]", "L [m]", "H [N]", "V [N]", "HA [N]", "VA [N]",
@@ -631,7 +695,11 @@ fn print_tables(system: &System, s: &Solution, profile: Option<usize>) {
             x.regime
         );
     }
-    outln!();
+}
+
+/// The node table (positions and external forces) and the nodes resting on the seabed.
+#[allow(non_snake_case)] // R: the seabed reaction
+fn print_nodes(system: &System, s: &Solution) {
     outln!(
         "{:>4} {:>8} {:>12} {:>12} {:>12} {:>14} {:>14} {:>14}",
         "node",
@@ -671,38 +739,31 @@ fn print_tables(system: &System, s: &Solution, profile: Option<usize>) {
             );
         }
     }
-    outln!();
-    if s.iterations == 0 {
-        outln!("solver: no outer loop needed (no Connect nodes, no iterated lengths)");
-    } else {
+}
+
+/// `n` points of every element's profile in global coordinates.
+fn print_profiles(system: &System, s: &Solution, n: usize) {
+    for (i, e) in system.elements.iter().enumerate() {
+        outln!();
+        outln!("element {} profile:", e.id);
         outln!(
-            "solver: {} outer Newton iterations, largest node residual {:.2e} of the force scale {:.4e} N",
-            s.iterations, s.residual, s.force_scale
+            "  {:>10} {:>12} {:>12} {:>12} {:>14}",
+            "s [m]",
+            "x [m]",
+            "y [m]",
+            "z [m]",
+            "T [N]"
         );
-    }
-    if let Some(n) = profile {
-        for (i, e) in system.elements.iter().enumerate() {
-            outln!();
-            outln!("element {} profile:", e.id);
+        for k in 0..n {
+            let p = global_point(system, s, i, n, k);
             outln!(
-                "  {:>10} {:>12} {:>12} {:>12} {:>14}",
-                "s [m]",
-                "x [m]",
-                "y [m]",
-                "z [m]",
-                "T [N]"
+                "  {:>10.3} {:>12.4} {:>12.4} {:>12.4} {:>14.1}",
+                p[0],
+                p[1],
+                p[2],
+                p[3],
+                p[4]
             );
-            for k in 0..n {
-                let p = global_point(system, s, i, n, k);
-                outln!(
-                    "  {:>10.3} {:>12.4} {:>12.4} {:>12.4} {:>14.1}",
-                    p[0],
-                    p[1],
-                    p[2],
-                    p[3],
-                    p[4]
-                );
-            }
         }
     }
 }
