@@ -28,9 +28,9 @@
 
 use nalgebra::{Matrix3, Matrix3x6, Matrix6, Matrix6x3, Vector3, Vector6};
 
-use crate::equilibrium::{Block, Equilibrium, Solution, SolveError};
+use crate::equilibrium::{Equilibrium, Solution, SolveError};
 use crate::model::System;
-use crate::stiffness::Linearisation;
+use crate::stiffness::{Linearisation, Reach};
 use crate::vessel::Pose;
 pub use crate::vessel::{default_bodies, Body};
 
@@ -231,23 +231,18 @@ impl Linearisation<'_> {
             coupled, blocks, ..
         } = k;
         for (i, e) in system.elements.iter().enumerate() {
-            let load = |node: usize| owner[node].map(|b| (b, load_map(&arms[node].unwrap())));
-            self.gradients(i).for_each_block(e, |entry| match entry {
-                Block::Position {
-                    row,
-                    column,
-                    sign,
-                    block,
-                } => {
-                    let Gs = Matrix3::from_fn(|a, b| block[a][b]) * sign;
-                    let row_body = load(row);
+            self.gradients(i).for_each_end(e, |end| {
+                let G = Matrix3::from_fn(|a, b| end.block[a][b]);
+                let row_body = owner[end.row].map(|b| (b, load_map(&arms[end.row].unwrap())));
+                for (column, sign) in end.columns {
+                    let Gs = G * sign;
                     if let Some(cb) = owner[column] {
                         let GT = Gs * motion_map(&arms[column].unwrap());
                         if let Some((rb, L)) = &row_body {
                             blocks[*rb][block_index(coupled, *rb, cb)] -= L * GT;
                         }
                         for a in 0..3 {
-                            if let Some(q) = layout.element_row(resting, row, a) {
+                            if let Some(q) = layout.element_row(resting, end.row, a) {
                                 rows_q[cb].push((q, GT.row(a).transpose()));
                             }
                         }
@@ -260,10 +255,8 @@ impl Linearisation<'_> {
                         }
                     }
                 }
-                Block::Length { row, dL } => {
-                    if let (Some((rb, L)), Some(c)) = (load(row), layout.length_column[i]) {
-                        load_u[rb].push((c, L * Vector3::from(*dL)));
-                    }
+                if let (Some((rb, L)), Some(c)) = (&row_body, layout.length_column[i]) {
+                    load_u[*rb].push((c, L * Vector3::from(*end.dL)));
                 }
             });
         }
@@ -312,8 +305,12 @@ impl Linearisation<'_> {
                 let (j, d) = (column / 6, column % 6);
                 for (q, v) in &rows_q[j] {
                     z[*q] = v[d];
-                    rows.push(*q);
                 }
+                if d > 0 {
+                    return Reach::Again;
+                }
+                rows.extend(rows_q[j].iter().map(|(q, _)| *q));
+                Reach::Rows
             },
             |column, z| {
                 let (j, d) = (column / 6, column % 6);

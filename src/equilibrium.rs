@@ -116,47 +116,40 @@ pub struct ForceGradients {
     pub length_anchor: [f64; 3],
 }
 
-/// One block of an element's force gradients in the linearised node force balance (Eq. 16)
-/// ([`ForceGradients::for_each_block`]).
+/// One end of an element in the linearised node force balance (Eq. 16)
+/// ([`ForceGradients::for_each_end`]): d(line force on node `row`)/d(position of column node
+/// k) = `columns[k].1` x `block`, and d(line force on node `row`)/dL = `dL`.
 #[allow(non_snake_case)] // dL: d/dL
-pub(crate) enum Block<'g> {
-    /// d(line force on node `row`)/d(position of node `column`) = `sign` x `block`.
-    Position {
-        row: usize,
-        column: usize,
-        sign: f64,
-        block: &'g [[f64; 3]; 3],
-    },
-    /// d(line force on node `row`)/dL.
-    Length { row: usize, dL: &'g [f64; 3] },
+pub(crate) struct End<'g> {
+    /// The end node the line force acts on.
+    pub(crate) row: usize,
+    /// d(line force there)/d(fairlead position) [N/m].
+    pub(crate) block: &'g [[f64; 3]; 3],
+    /// d(line force there)/dL [N/m].
+    pub(crate) dL: &'g [f64; 3],
+    /// The nodes whose positions the force depends on, with the sign they enter with: the
+    /// fairlead +, the anchor -.
+    pub(crate) columns: [(usize, f64); 2],
 }
 
 impl ForceGradients {
-    /// Calls `visit` for the element's blocks: for each end (the row node, fairlead first),
-    /// its block with respect to the fairlead's position (+) and the anchor's (-), then its
-    /// derivative with respect to the length. Every linearisation (the Newton Jacobian, the
-    /// predictor, the stiffness, the rates) walks an element's entries through this one
-    /// function, with the resting-node rule of [`Layout::element_row`].
-    #[allow(non_snake_case)] // dL: d/dL
-    pub(crate) fn for_each_block(
-        &self,
-        e: &crate::model::Element,
-        mut visit: impl FnMut(Block<'_>),
-    ) {
-        for (row, block, dL) in [
-            (e.fairlead, &self.fairlead, &self.length_fairlead),
-            (e.anchor, &self.anchor, &self.length_anchor),
-        ] {
-            for (column, sign) in [(e.fairlead, 1.0), (e.anchor, -1.0)] {
-                visit(Block::Position {
-                    row,
-                    column,
-                    sign,
-                    block,
-                });
-            }
-            visit(Block::Length { row, dL });
-        }
+    /// Calls `visit` for the element's two ends (fairlead first). Every linearisation (the
+    /// Newton Jacobian, the predictor, the stiffness, the rates) walks an element's entries
+    /// through this one function, with the resting-node rule of [`Layout::element_row`].
+    pub(crate) fn for_each_end(&self, e: &crate::model::Element, mut visit: impl FnMut(End<'_>)) {
+        let columns = [(e.fairlead, 1.0), (e.anchor, -1.0)];
+        visit(End {
+            row: e.fairlead,
+            block: &self.fairlead,
+            dL: &self.length_fairlead,
+            columns,
+        });
+        visit(End {
+            row: e.anchor,
+            block: &self.anchor,
+            dL: &self.length_anchor,
+            columns,
+        });
     }
 }
 
@@ -840,13 +833,7 @@ impl Equilibrium {
                     )?;
                 if converged {
                     self.accept(&x, &eval);
-                    // (Its Jacobian, the iteration's last, goes in when the solve returns.)
-                    self.converged = Some(Converged {
-                        positions: self.positions.clone(),
-                        elements: eval.elements.clone(),
-                        resting: eval.resting.clone(),
-                        jacobian: BandedMatrix::new(0, 0, 0),
-                    });
+                    self.keep_converged(&eval);
                     return self.finish(eval, iterations, residual);
                 }
             }
@@ -871,6 +858,27 @@ impl Equilibrium {
             eval = trial_eval;
             std::mem::swap(jacobian, spare);
             self.accept(&x, &eval);
+        }
+    }
+
+    /// Keeps the state of the converged evaluation `eval` (in the last converged state's
+    /// arrays, without allocating); its Jacobian, the iteration's last, goes in when the solve
+    /// returns.
+    fn keep_converged(&mut self, eval: &Evaluation) {
+        match &mut self.converged {
+            Some(c) => {
+                c.positions.clone_from(&self.positions);
+                c.elements.clone_from(&eval.elements);
+                c.resting.clone_from(&eval.resting);
+            }
+            None => {
+                self.converged = Some(Converged {
+                    positions: self.positions.clone(),
+                    elements: eval.elements.clone(),
+                    resting: eval.resting.clone(),
+                    jacobian: BandedMatrix::new(0, 0, 0),
+                })
+            }
         }
     }
 
@@ -1282,18 +1290,9 @@ impl Equilibrium {
             // The fairlead's block times its motion plus the anchor's (negated): one product
             // with the relative motion per row end.
             let d = [0, 1, 2].map(|b| df[b] - da[b]);
-            g.for_each_block(e, |b| {
-                let Block::Position {
-                    row, column, block, ..
-                } = b
-                else {
-                    return;
-                };
-                if column != e.fairlead {
-                    return;
-                }
-                for (a, entries) in block.iter().enumerate() {
-                    if let Some(r) = self.layout.element_row(&converged.resting, row, a) {
+            g.for_each_end(e, |end| {
+                for (a, entries) in end.block.iter().enumerate() {
+                    if let Some(r) = self.layout.element_row(&converged.resting, end.row, a) {
                         rhs[r] -= (0..3).map(|b| entries[b] * d[b]).sum::<f64>();
                     }
                 }
@@ -1853,44 +1852,29 @@ fn add_element_jacobian(
         let added = jacobian.add(r, c, value);
         debug_assert!(added.is_ok(), "{added:?}");
     };
-    // (A resting node's Z row is the contact row, added by `assemble`.)
-    state
-        .force_gradients(&props)
-        .for_each_block(e, |entry| match entry {
-            Block::Position {
-                row,
-                column,
-                sign,
-                block,
-            } => {
-                for (a, entries) in block.iter().enumerate() {
-                    let Some(r) = layout.element_row(resting, row, a) else {
-                        continue;
-                    };
-                    for (b, &value) in entries.iter().enumerate() {
-                        // The secant of a lifting node's flat line (Equilibrium::lift_stiffness).
-                        let value = match lift {
-                            Some(k)
-                                if row == e.fairlead && a == 2 && b == 2 && !value.is_finite() =>
-                            {
-                                -k
-                            }
-                            _ => value,
-                        };
-                        if let Some(c) = layout.jacobian_column(resting, column, b, value) {
-                            add(r, c, sign * value);
-                        }
+    state.force_gradients(&props).for_each_end(e, |end| {
+        for (a, entries) in end.block.iter().enumerate() {
+            // (A resting node's Z row is the contact row, added by `assemble`.)
+            let Some(r) = layout.element_row(resting, end.row, a) else {
+                continue;
+            };
+            for (b, &value) in entries.iter().enumerate() {
+                // The secant of a lifting node's flat line (Equilibrium::lift_stiffness).
+                let value = match lift {
+                    Some(k) if end.row == e.fairlead && a == 2 && b == 2 && !value.is_finite() => {
+                        -k
+                    }
+                    _ => value,
+                };
+                for (node, sign) in end.columns {
+                    if let Some(c) = layout.jacobian_column(resting, node, b, value) {
+                        add(r, c, sign * value);
                     }
                 }
             }
-            Block::Length { row, dL } => {
-                if let Some(c) = layout.length_column[index] {
-                    for (a, &value) in dL.iter().enumerate() {
-                        if let Some(r) = layout.element_row(resting, row, a) {
-                            add(r, c, value);
-                        }
-                    }
-                }
+            if let Some(c) = layout.length_column[index] {
+                add(r, c, end.dL[a]);
             }
-        });
+        }
+    });
 }

@@ -2,7 +2,7 @@
 //! differentiation of the converged equations: no re-solves, and the outer Jacobian's
 //! factorisation serves every right-hand side. Every linearisation (K_nodes here, the coupled
 //! body stiffness of [`crate::body`], the rates along a motion, the FMU's directional
-//! derivatives) walks the element blocks with [`ForceGradients::for_each_block`] under the
+//! derivatives) walks the element blocks with [`ForceGradients::for_each_end`] under the
 //! resting-node rule of the outer layout, and condenses with [`Linearisation::condense`].
 //!
 //! With F the mooring load on the vessel nodes (the line forces there), x their positions and u
@@ -23,9 +23,7 @@
 //! gamma = 0 the element equations agree to first order, so the stiffness is continuous there
 //! and both sides are the same.
 
-use crate::equilibrium::{
-    Block, Converged, Equilibrium, ForceGradients, Layout, SolveError, Structure,
-};
+use crate::equilibrium::{Converged, Equilibrium, ForceGradients, Layout, SolveError, Structure};
 use crate::model::System;
 
 /// K_nodes = -dF/dx for the Vessel nodes [N/m].
@@ -53,6 +51,16 @@ pub struct Rates {
     pub nodes: Vec<[f64; 3]>,
     /// d(unstretched length) of every element (0 unless iterated).
     pub lengths: Vec<f64>,
+}
+
+/// Where a column of the condensation ([`Linearisation::condense`]) wrote its right-hand side.
+pub(crate) enum Reach {
+    /// Anywhere: the column is solved whole.
+    All,
+    /// Only in the rows it pushed: it is solved within their diagonal blocks of R_u.
+    Rows,
+    /// Only in the previous column's rows.
+    Again,
 }
 
 /// The linearisation of an equilibrium at its last converged state: that state and the outer
@@ -136,14 +144,14 @@ impl<'a> Linearisation<'a> {
 
     /// The one condensation: z_k = R_u^-1 (R_x t_k) for the input columns k in 0..count (t_k a
     /// motion of the prescribed coordinates), where `fill(k, z, rows)` writes R_x t_k into `z`
-    /// (zero on entry) and pushes the equation rows it wrote; z is solved within the diagonal
-    /// blocks of R_u that those rows reach (it is zero outside them), handed to `read(k, z)`,
-    /// and zeroed for the next column. du/dt_k = -z_k. Nothing is called without outer
-    /// unknowns.
+    /// (zero on entry) and says where it wrote ([`Reach`]); z is solved within the diagonal
+    /// blocks of R_u that those rows reach (it is zero outside them), or whole, handed to
+    /// `read(k, z)`, and zeroed for the next column. du/dt_k = -z_k. Nothing is called
+    /// without outer unknowns.
     pub(crate) fn condense(
         &self,
         count: usize,
-        mut fill: impl FnMut(usize, &mut [f64], &mut Vec<usize>),
+        mut fill: impl FnMut(usize, &mut [f64], &mut Vec<usize>) -> Reach,
         mut read: impl FnMut(usize, &[f64]),
     ) -> Result<(), SolveError> {
         let m = self.system.unknowns.len();
@@ -156,23 +164,30 @@ impl<'a> Linearisation<'a> {
         let mut z = vec![0.0; m];
         let mut rows = Vec::new();
         let mut touched: Vec<usize> = Vec::new();
+        let jacobian = &self.state.jacobian;
+        let failed = |e| SolveError::BadInput {
+            message: format!("stiffness condensation: {e}"),
+        };
         for k in 0..count {
             rows.clear();
-            fill(k, &mut z, &mut rows);
-            touched.clear();
-            touched.extend(rows.iter().map(|&q| window_of[q]));
-            touched.sort_unstable();
-            touched.dedup();
+            let reach = fill(k, &mut z, &mut rows);
+            if let Reach::All = reach {
+                jacobian.solve(&mut z).map_err(failed)?;
+                read(k, &z);
+                z.iter_mut().for_each(|v| *v = 0.0);
+                continue;
+            }
+            if !matches!(reach, Reach::Again) {
+                touched.clear();
+                touched.extend(rows.iter().map(|&q| window_of[q]));
+                touched.sort_unstable();
+                touched.dedup();
+            }
             for &w in &touched {
                 let (lo, hi) = windows[w];
                 // (The windows are unions of R_u's diagonal blocks: a row interchange cannot
                 // cross one, so this error would be a bug in the windows.)
-                self.state
-                    .jacobian
-                    .solve_window(&mut z, lo, hi)
-                    .map_err(|e| SolveError::BadInput {
-                        message: format!("stiffness condensation: {e}"),
-                    })?;
+                jacobian.solve_window(&mut z, lo, hi).map_err(failed)?;
             }
             read(k, &z);
             for &w in &touched {
@@ -224,45 +239,31 @@ impl<'a> Linearisation<'a> {
             Vec::new()
         };
         let mut R_x = vec![vec![0.0; n]; m];
-        // The equation rows each vessel coordinate's column of R_x reaches.
-        let mut reached: Vec<Vec<usize>> = vec![Vec::new(); n];
         for (i, e) in system.elements.iter().enumerate() {
-            self.gradients(i).for_each_block(e, |entry| match entry {
-                Block::Position {
-                    row,
-                    column,
-                    sign,
-                    block,
-                } => {
-                    for (a, entries) in block.iter().enumerate() {
-                        let vessel_row = slot[row].map(|k| 3 * k + a);
-                        let equation_row = layout.element_row(resting, row, a);
-                        for (b, &entry) in entries.iter().enumerate() {
+            self.gradients(i).for_each_end(e, |end| {
+                for a in 0..3 {
+                    let vessel_row = slot[end.row].map(|k| 3 * k + a);
+                    let equation_row = layout.element_row(resting, end.row, a);
+                    for (col_node, sign) in end.columns {
+                        for (b, &entry) in end.block[a].iter().enumerate() {
                             let value = sign * entry;
-                            if let Some(j) = slot[column].map(|k| 3 * k + b) {
+                            if let Some(j) = slot[col_node].map(|k| 3 * k + b) {
                                 if let Some(r) = vessel_row {
                                     F_x[r][j] += value;
                                 }
                                 if let Some(q) = equation_row {
                                     R_x[q][j] += value;
-                                    reached[j].push(q);
                                 }
                             }
                             if let (Some(r), Some(c)) =
-                                (vessel_row, layout.moving_column(resting, column, b))
+                                (vessel_row, layout.moving_column(resting, col_node, b))
                             {
                                 F_u[r][c] += value; // m > 0 here: there is a column c
                             }
                         }
                     }
-                }
-                Block::Length { row, dL } => {
-                    for (a, &value) in dL.iter().enumerate() {
-                        if let (Some(r), Some(c)) =
-                            (slot[row].map(|k| 3 * k + a), layout.length_column[i])
-                        {
-                            F_u[r][c] += value;
-                        }
+                    if let (Some(r), Some(c)) = (vessel_row, layout.length_column[i]) {
+                        F_u[r][c] += end.dL[a];
                     }
                 }
             });
@@ -277,11 +278,11 @@ impl<'a> Linearisation<'a> {
         // by du/dx_j = -Z[:, j].
         self.condense(
             n,
-            |j, z, rows| {
-                for &q in &reached[j] {
-                    z[q] = R_x[q][j];
+            |j, z, _| {
+                for (zq, row) in z.iter_mut().zip(&R_x) {
+                    *zq = row[j];
                 }
-                rows.extend_from_slice(&reached[j]);
+                Reach::All
             },
             |j, z| {
                 for r in 0..n {
@@ -323,35 +324,28 @@ impl<'a> Linearisation<'a> {
         let mut lengths = vec![0.0; system.elements.len()];
         self.condense(
             1,
-            |_, z, rows| {
+            |_, z, _| {
                 // R_x dx, element by element (rows: the equations at the element's ends).
                 for (i, e) in system.elements.iter().enumerate() {
                     if !(vessel[e.fairlead] || vessel[e.anchor]) {
                         continue;
                     }
-                    self.gradients(i).for_each_block(e, |entry| {
-                        let Block::Position {
-                            row,
-                            column,
-                            sign,
-                            block,
-                        } = entry
-                        else {
-                            return;
-                        };
-                        if !vessel[column] {
-                            return;
-                        }
-                        let d = motion[column];
-                        for (a, entries) in block.iter().enumerate() {
-                            if let Some(q) = layout.element_row(resting, row, a) {
-                                z[q] +=
-                                    sign * entries.iter().zip(&d).map(|(g, x)| g * x).sum::<f64>();
-                                rows.push(q);
+                    self.gradients(i).for_each_end(e, |end| {
+                        for (a, row) in end.block.iter().enumerate() {
+                            let Some(q) = layout.element_row(resting, end.row, a) else {
+                                continue;
+                            };
+                            for (col_node, sign) in end.columns {
+                                if vessel[col_node] {
+                                    let d = motion[col_node];
+                                    z[q] +=
+                                        sign * row.iter().zip(&d).map(|(g, x)| g * x).sum::<f64>();
+                                }
                             }
                         }
                     });
                 }
+                Reach::All
             },
             |_, z| self.write_rates(z, &mut nodes, &mut lengths),
         )?;
