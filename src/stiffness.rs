@@ -9,7 +9,8 @@
 //! the outer unknowns (Connect coordinates and iterated lengths) that satisfy R(u, x) = 0:
 //! dF/dx = dF/dx|_u - dF/du R_u^-1 R_x, and K_nodes = -dF/dx (Schur complement).
 //!
-//! The 6-DOF body stiffness moves the vessel nodes as one rigid body: x_k = t + Q p_k, with a
+//! The 6-DOF body stiffness ([`Linearisation::coupled_stiffness`], per body of
+//! [`crate::body`]) moves a body's vessel nodes as one rigid body: x_k = t + Q p_k, with a
 //! small rotation phi about the global axes at the current pose (Q = exp([phi]x) Q0), and takes
 //! the body load as (F, M) = (sum F_k, sum r_k x F_k) about the current reference point t,
 //! r_k = x_k - t (MoorPy's convention: moments about the displaced reference point). Then
