@@ -379,6 +379,7 @@ impl Layout {
     /// see [`Equilibrium::contact`]) has the contact condition -c g as its Z row, which no
     /// element enters (and no motion of other nodes: the vessel does not move it off the
     /// seabed).
+    #[inline(always)] // in the Newton assembly, per entry
     pub(crate) fn element_row(
         &self,
         resting: &[Option<f64>],
@@ -391,6 +392,7 @@ impl Layout {
     /// The column of node `node`'s coordinate `b` in a linearisation at a converged state:
     /// none for the z of a resting node, which does not move (dz = 0 exactly, so its entries,
     /// infinite ones of a line lying flat on the seabed among them, are left out).
+    #[inline(always)] // in the Newton assembly, per entry
     pub(crate) fn moving_column(
         &self,
         resting: &[Option<f64>],
@@ -404,6 +406,7 @@ impl Layout {
     /// Jacobian: a resting node's z step is set by its contact row, so only the infinite
     /// entries there (which would meet a zero step) are left out; the finite ones stay, as the
     /// Newton step of the other unknowns depends on them while the node closes its gap.
+    #[inline(always)] // in the Newton assembly, per entry
     pub(crate) fn jacobian_column(
         &self,
         resting: &[Option<f64>],
@@ -1832,7 +1835,10 @@ fn norm(v: &[f64]) -> f64 {
 
 /// Adds one element's contribution to the Jacobian of the node force balances:
 /// d(line force on its end nodes)/d(end positions, length), by the chain rule through the
-/// element's end-force sensitivities and the direction psi (Eqs. 12-16).
+/// element's end-force sensitivities and the direction psi (Eqs. 12-16): the element's ends as
+/// [`ForceGradients::for_each_end`] walks them, written out here with the blocks copied, as
+/// the Newton iteration's hot loop (the closure walk measured 5-10 % slower on the chains).
+#[allow(non_snake_case)] // dL: d/dL
 fn add_element_jacobian(
     jacobian: &mut BandedMatrix,
     layout: &Layout,
@@ -1846,35 +1852,41 @@ fn add_element_jacobian(
         L: state.L,
         ..e.properties
     };
-    // The band was sized from these same entries (Layout::new), so `add` cannot fail; were it
-    // to, Newton would stall and report, never return a wrong answer.
-    let mut add = |r: usize, c: usize, value: f64| {
-        let added = jacobian.add(r, c, value);
-        debug_assert!(added.is_ok(), "{added:?}");
-    };
-    state.force_gradients(&props).for_each_end(e, |end| {
-        for (a, entries) in end.block.iter().enumerate() {
+    let g = state.force_gradients(&props);
+    let (fairlead_block, anchor_block) = (g.fairlead, g.anchor);
+    let (length_fairlead, length_anchor) = (g.length_fairlead, g.length_anchor);
+    for (row_node, block, dL) in [
+        (e.fairlead, &fairlead_block, &length_fairlead),
+        (e.anchor, &anchor_block, &length_anchor),
+    ] {
+        for a in 0..3 {
             // (A resting node's Z row is the contact row, added by `assemble`.)
-            let Some(r) = layout.element_row(resting, end.row, a) else {
+            let Some(r) = layout.element_row(resting, row_node, a) else {
                 continue;
             };
-            for (b, &value) in entries.iter().enumerate() {
+            // The band was sized from these same entries (Layout::new), so `add` cannot
+            // fail; were it to, Newton would stall and report, never return a wrong answer.
+            let mut add = |c: usize, value: f64| {
+                let added = jacobian.add(r, c, value);
+                debug_assert!(added.is_ok(), "{added:?}");
+            };
+            for (b, &value) in block[a].iter().enumerate() {
                 // The secant of a lifting node's flat line (Equilibrium::lift_stiffness).
                 let value = match lift {
-                    Some(k) if end.row == e.fairlead && a == 2 && b == 2 && !value.is_finite() => {
+                    Some(k) if row_node == e.fairlead && a == 2 && b == 2 && !value.is_finite() => {
                         -k
                     }
                     _ => value,
                 };
-                for (node, sign) in end.columns {
+                for (node, sign) in [(e.fairlead, 1.0), (e.anchor, -1.0)] {
                     if let Some(c) = layout.jacobian_column(resting, node, b, value) {
-                        add(r, c, sign * value);
+                        add(c, sign * value);
                     }
                 }
             }
             if let Some(c) = layout.length_column[index] {
-                add(r, c, end.dL[a]);
+                add(c, dL[a]);
             }
         }
-    });
+    }
 }
