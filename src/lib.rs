@@ -25,6 +25,7 @@ pub mod equilibrium;
 pub mod fmi;
 pub mod model;
 pub mod numfmt;
+pub mod profile;
 pub mod stiffness;
 pub mod tools;
 pub mod utc;
