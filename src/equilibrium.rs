@@ -3,7 +3,6 @@
 //! analytic Jacobian (chain rule through each element's converged end-force derivatives),
 //! globalised by a backtracking line search, on a banded matrix ordered along the node graph so
 //! that a chain costs linearly in its length. Warm-started from the previous solution.
-#![allow(non_snake_case)]
 
 use crate::banded::{bandwidths, reverse_cuthill_mckee, BandedError, BandedMatrix};
 use crate::catenary::LineProperties;
@@ -12,6 +11,7 @@ use crate::model::{Axis, System, Unknown};
 
 /// One element at the solution: its spans, horizontal direction and forces.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[allow(non_snake_case)] // L: the paper's unstretched length
 pub struct ElementState {
     /// Horizontal span l [m].
     pub l: f64,
@@ -43,6 +43,7 @@ impl ElementState {
     /// anchor position enters with the opposite sign) and with the unstretched length: the
     /// chain rule through the element's end-force sensitivities and the direction psi
     /// (Eqs. 12-16).
+    #[allow(non_snake_case)] // H, dH, dV, ...: the paper's end forces
     pub fn force_gradients(&self, props: &LineProperties) -> ForceGradients {
         let s = self.solution.sensitivity(props);
         let [ex, ey] = self.direction;
@@ -115,6 +116,43 @@ pub struct ForceGradients {
     pub length_anchor: [f64; 3],
 }
 
+/// One end of an element in the linearised node force balance (Eq. 16)
+/// ([`ForceGradients::for_each_end`]): d(line force on node `row`)/d(position of column node
+/// k) = `columns[k].1` x `block`, and d(line force on node `row`)/dL = `dL`.
+#[allow(non_snake_case)] // dL: d/dL
+pub(crate) struct End<'g> {
+    /// The end node the line force acts on.
+    pub(crate) row: usize,
+    /// d(line force there)/d(fairlead position) [N/m].
+    pub(crate) block: &'g [[f64; 3]; 3],
+    /// d(line force there)/dL [N/m].
+    pub(crate) dL: &'g [f64; 3],
+    /// The nodes whose positions the force depends on, with the sign they enter with: the
+    /// fairlead +, the anchor -.
+    pub(crate) columns: [(usize, f64); 2],
+}
+
+impl ForceGradients {
+    /// Calls `visit` for the element's two ends (fairlead first). Every linearisation (the
+    /// Newton Jacobian, the predictor, the stiffness, the rates) walks an element's entries
+    /// through this one function, with the resting-node rule of [`Layout::element_row`].
+    pub(crate) fn for_each_end(&self, e: &crate::model::Element, mut visit: impl FnMut(End<'_>)) {
+        let columns = [(e.fairlead, 1.0), (e.anchor, -1.0)];
+        visit(End {
+            row: e.fairlead,
+            block: &self.fairlead,
+            dL: &self.length_fairlead,
+            columns,
+        });
+        visit(End {
+            row: e.anchor,
+            block: &self.anchor,
+            dL: &self.length_anchor,
+            columns,
+        });
+    }
+}
+
 /// The solved system.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Solution {
@@ -141,16 +179,21 @@ impl Solution {
     /// The sum of the line forces on each node [N] (what the lines do to the node; for a
     /// vessel node, the mooring load on the vessel there).
     pub fn line_forces(&self, system: &System) -> Vec<[f64; 3]> {
-        let mut forces = vec![[0.0; 3]; system.nodes.len()];
-        for (e, state) in system.elements.iter().zip(&self.elements) {
-            let (ff, fa) = (state.fairlead_force(), state.anchor_force());
-            for k in 0..3 {
-                forces[e.fairlead][k] += ff[k];
-                forces[e.anchor][k] += fa[k];
-            }
-        }
-        forces
+        line_forces(system, &self.elements)
     }
+}
+
+/// The sum of the line forces on each node with the elements at `elements` [N].
+pub(crate) fn line_forces(system: &System, elements: &[ElementState]) -> Vec<[f64; 3]> {
+    let mut forces = vec![[0.0; 3]; system.nodes.len()];
+    for (e, state) in system.elements.iter().zip(elements) {
+        let (ff, fa) = (state.fairlead_force(), state.anchor_force());
+        for k in 0..3 {
+            forces[e.fairlead][k] += ff[k];
+            forces[e.anchor][k] += fa[k];
+        }
+    }
+    forces
 }
 
 /// Why a solve failed.
@@ -329,6 +372,52 @@ impl Layout {
         layout
     }
 
+    /// The row that element entries of node `node`'s force balance along axis `a` go into.
+    ///
+    /// The resting-node rule, in one place (with [`moving_column`](Self::moving_column) and
+    /// [`jacobian_column`](Self::jacobian_column)): a node resting on the seabed (`resting`,
+    /// see [`Equilibrium::contact`]) has the contact condition -c g as its Z row, which no
+    /// element enters (and no motion of other nodes: the vessel does not move it off the
+    /// seabed).
+    #[inline(always)] // in the Newton assembly, per entry
+    pub(crate) fn element_row(
+        &self,
+        resting: &[Option<f64>],
+        node: usize,
+        a: usize,
+    ) -> Option<usize> {
+        self.equation_row[node][a].filter(|_| !(a == 2 && self::resting(resting, node)))
+    }
+
+    /// The column of node `node`'s coordinate `b` in a linearisation at a converged state:
+    /// none for the z of a resting node, which does not move (dz = 0 exactly, so its entries,
+    /// infinite ones of a line lying flat on the seabed among them, are left out).
+    #[inline(always)] // in the Newton assembly, per entry
+    pub(crate) fn moving_column(
+        &self,
+        resting: &[Option<f64>],
+        node: usize,
+        b: usize,
+    ) -> Option<usize> {
+        self.position_column[node][b].filter(|_| !(b == 2 && self::resting(resting, node)))
+    }
+
+    /// The column an entry `value` in node `node`'s coordinate `b` goes to in the Newton
+    /// Jacobian: a resting node's z step is set by its contact row, so only the infinite
+    /// entries there (which would meet a zero step) are left out; the finite ones stay, as the
+    /// Newton step of the other unknowns depends on them while the node closes its gap.
+    #[inline(always)] // in the Newton assembly, per entry
+    pub(crate) fn jacobian_column(
+        &self,
+        resting: &[Option<f64>],
+        node: usize,
+        b: usize,
+        value: f64,
+    ) -> Option<usize> {
+        self.position_column[node][b]
+            .filter(|_| !(b == 2 && !value.is_finite() && self::resting(resting, node)))
+    }
+
     /// Calls `visit(row, column)` for every Jacobian entry an element touches.
     pub(crate) fn for_each_entry(
         &self,
@@ -352,9 +441,77 @@ impl Layout {
     }
 }
 
+/// What the linearisations need from the structure alone (found once per [`Equilibrium`],
+/// on first use): which bodies couple, and windows of the outer Jacobian's indices that are
+/// unions of its diagonal blocks (the sets of unknowns and equations that its entries join),
+/// so that a right-hand side within some windows is solved within them.
+#[derive(Debug, Clone)]
+pub(crate) struct Structure {
+    /// [`System::body_coupling`].
+    pub(crate) coupling: Vec<Vec<usize>>,
+    /// Disjoint, ascending windows lo..hi.
+    pub(crate) windows: Vec<(usize, usize)>,
+    /// The window of each outer index.
+    pub(crate) window_of: Vec<usize>,
+}
+
+impl Structure {
+    fn new(system: &System, layout: &Layout) -> Structure {
+        let m = system.unknowns.len();
+        let mut sets = crate::model::DisjointSets::new(m);
+        for (i, e) in system.elements.iter().enumerate() {
+            layout.for_each_entry(e.anchor, e.fairlead, i, |r, c| sets.union(r, c));
+        }
+        // Each set's hull of indices (rows and columns share 0..m), then overlapping hulls
+        // merged: every window holds whole sets only.
+        let mut hull: Vec<Option<(usize, usize)>> = vec![None; m];
+        for k in 0..m {
+            let root = sets.find(k);
+            let h = hull[root].get_or_insert((k, k + 1));
+            h.0 = h.0.min(k);
+            h.1 = h.1.max(k + 1);
+        }
+        let mut hulls: Vec<(usize, usize)> = hull.into_iter().flatten().collect();
+        hulls.sort_unstable();
+        let mut windows: Vec<(usize, usize)> = Vec::with_capacity(hulls.len());
+        for (lo, hi) in hulls {
+            match windows.last_mut() {
+                Some(last) if lo < last.1 => last.1 = last.1.max(hi),
+                _ => windows.push((lo, hi)),
+            }
+        }
+        let mut window_of = vec![0; m];
+        for (w, &(lo, hi)) in windows.iter().enumerate() {
+            window_of[lo..hi].iter_mut().for_each(|x| *x = w);
+        }
+        Structure {
+            coupling: system.body_coupling(),
+            windows,
+            window_of,
+        }
+    }
+}
+
+/// The last converged state and the outer Jacobian assembled there (factored on first use):
+/// the one value that the predictor of the next solve and every linearisation
+/// ([`crate::stiffness::Linearisation`]) start from.
+#[derive(Debug, Clone)]
+pub(crate) struct Converged {
+    /// Node positions [m].
+    pub(crate) positions: Vec<[f64; 3]>,
+    /// Per element, its state.
+    pub(crate) elements: Vec<ElementState>,
+    /// The seabed reactions of the resting nodes (see [`Equilibrium::contact`]); empty
+    /// without contact nodes.
+    pub(crate) resting: Vec<Option<f64>>,
+    /// R_u at this state.
+    pub(crate) jacobian: BandedMatrix,
+}
+
 /// An element's last accepted state, from which the next solve of it starts: its forces moved
 /// to first order by its stiffness, (H, V) + K (dl, dh).
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[allow(non_snake_case)] // H, V, K: the paper's forces and the element stiffness
 pub struct WarmStart {
     pub l: f64,
     pub h: f64,
@@ -377,6 +534,7 @@ pub struct WarmState {
 }
 
 impl WarmStart {
+    #[allow(non_snake_case)] // H, V: the paper's forces
     fn guess(&self, l: f64, h: f64) -> (f64, f64) {
         let (dl, dh) = (l - self.l, h - self.h);
         let H = self.H + self.K[0][0] * dl + self.K[0][1] * dh;
@@ -401,24 +559,19 @@ pub struct Equilibrium {
     lengths: Vec<f64>,
     /// Per element, the last converged (H, V).
     guesses: Vec<Option<WarmStart>>,
-    /// The converged state of the last solve: its positions and element states, with which
-    /// `self.jacobian` was assembled (for the predictor and the stiffness).
-    converged: Option<(Vec<[f64; 3]>, Vec<ElementState>)>,
-    /// The outer Jacobian at the last evaluated state (factored on demand).
-    pub(crate) jacobian: BandedMatrix,
-    /// Two more matrices of the same shape for trial states, kept to avoid reallocating.
+    /// The converged state of the last solve, with its Jacobian.
+    pub(crate) converged: Option<Converged>,
+    /// A matrix of the Jacobian's shape while there is no converged state to hold it, and two
+    /// more for trial states, kept to avoid reallocating.
+    spare: BandedMatrix,
     scratch: [BandedMatrix; 2],
     element_options: ElementOptions,
     /// Whether a warm solve starts from the first-order predictor (default: yes).
     predictor: bool,
     /// The columns of the solved z of nodes with seabed contact (kept at z >= -depth).
     contact_columns: Vec<usize>,
-    /// The seabed reactions of the resting nodes at the state `jacobian` was assembled at
-    /// (see [`Equilibrium::contact`]); empty without contact nodes.
-    pub(crate) resting: Vec<Option<f64>>,
-    /// Which bodies couple and the diagonal blocks of the outer Jacobian, found once from
-    /// the structure for the coupled body stiffness ([`crate::body`]).
-    pub(crate) body_structure: std::sync::OnceLock<crate::body::BodyStructure>,
+    /// Which bodies couple and the diagonal blocks of the outer Jacobian.
+    structure: std::sync::OnceLock<Structure>,
 }
 
 impl Equilibrium {
@@ -426,8 +579,8 @@ impl Equilibrium {
     pub fn new(system: System) -> Equilibrium {
         let layout = Layout::new(&system);
         let n = system.unknowns.len();
-        let jacobian = BandedMatrix::new(n, layout.lower, layout.upper);
-        let scratch = [jacobian.clone(), jacobian.clone()];
+        let spare = BandedMatrix::new(n, layout.lower, layout.upper);
+        let scratch = [spare.clone(), spare.clone()];
         let contact_columns = system
             .nodes
             .iter()
@@ -437,18 +590,41 @@ impl Equilibrium {
             .collect();
         Equilibrium {
             contact_columns,
-            resting: Vec::new(),
             positions: system.nodes.iter().map(|n| n.position).collect(),
             lengths: system.elements.iter().map(|e| e.properties.L).collect(),
             guesses: vec![None; system.elements.len()],
             converged: None,
             layout,
-            jacobian,
+            spare,
             scratch,
             system,
             element_options: ElementOptions::default(),
             predictor: true,
-            body_structure: std::sync::OnceLock::new(),
+            structure: std::sync::OnceLock::new(),
+        }
+    }
+
+    /// The structure the linearisations work with, found on first use and kept.
+    pub(crate) fn structure(&self) -> &Structure {
+        self.structure
+            .get_or_init(|| Structure::new(&self.system, &self.layout))
+    }
+
+    /// Finds the structure the linearisations work with (which bodies couple, the diagonal
+    /// blocks of the outer Jacobian), as the first linearisation would: to keep it out of a
+    /// timing.
+    pub fn find_structure(&self) {
+        self.structure();
+    }
+
+    /// A matrix of the outer Jacobian's shape: the spare one, or a new one.
+    fn take_matrix(&mut self) -> BandedMatrix {
+        let n = self.system.unknowns.len();
+        let m = std::mem::replace(&mut self.spare, BandedMatrix::new(0, 0, 0));
+        if m.n() == n {
+            m
+        } else {
+            BandedMatrix::new(n, self.layout.lower, self.layout.upper)
         }
     }
 
@@ -528,7 +704,10 @@ impl Equilibrium {
             None
         };
         let empty = || BandedMatrix::new(0, 0, 0);
-        let mut jacobian = std::mem::replace(&mut self.jacobian, empty());
+        let mut jacobian = match self.converged.as_mut() {
+            Some(c) => std::mem::replace(&mut c.jacobian, empty()),
+            None => self.take_matrix(),
+        };
         let mut scratch = std::mem::replace(&mut self.scratch, [empty(), empty()]);
         let mut outcome = self.newton(x, predicted, &mut jacobian, &mut scratch);
         if let Err(first) = &outcome {
@@ -551,10 +730,14 @@ impl Equilibrium {
                 }
             }
         }
-        self.jacobian = jacobian;
         self.scratch = scratch;
+        // The last evaluated state's Jacobian: the new converged state's on success.
+        match (&outcome, self.converged.as_mut()) {
+            (Ok(_), Some(c)) => c.jacobian = jacobian,
+            _ => self.spare = jacobian,
+        }
         if outcome.is_err() && has_unknowns {
-            let converged = self.converged.take();
+            let converged = self.converged.take().map(|c| (c.positions, c.elements));
             self.restore(WarmState {
                 positions: saved.0,
                 lengths: saved.1,
@@ -572,7 +755,10 @@ impl Equilibrium {
             positions: self.positions.clone(),
             lengths: self.lengths.clone(),
             guesses: self.guesses.clone(),
-            converged: self.converged.clone(),
+            converged: self
+                .converged
+                .as_ref()
+                .map(|c| (c.positions.clone(), c.elements.clone())),
         }
     }
 
@@ -582,23 +768,33 @@ impl Equilibrium {
         self.positions = state.positions;
         self.lengths = state.lengths;
         self.guesses = state.guesses;
-        self.converged = state.converged;
-        self.jacobian.clear();
-        self.resting = Vec::new();
-        if let Some((positions, elements)) = &self.converged {
+        if let Some(old) = self.converged.take() {
+            if old.jacobian.n() == self.system.unknowns.len() {
+                self.spare = old.jacobian;
+            }
+        }
+        if let Some((positions, elements)) = state.converged {
             // The same balance, contact rows and assembly as the evaluation that converged.
-            let (_, mut residual, force_scale) = self.balance(elements);
-            let resting = self.contact(positions, &mut residual, force_scale);
-            let mut jacobian = std::mem::replace(&mut self.jacobian, BandedMatrix::new(0, 0, 0));
-            self.assemble(&mut jacobian, elements, &resting, &residual, force_scale);
-            self.jacobian = jacobian;
-            self.resting = resting;
+            let (_, mut residual, force_scale) = self.balance(&elements);
+            let resting = self.contact(&positions, &mut residual, force_scale);
+            let mut jacobian = self.take_matrix();
+            self.assemble(&mut jacobian, &elements, &resting, &residual, force_scale);
+            self.converged = Some(Converged {
+                positions,
+                elements,
+                resting,
+                jacobian,
+            });
         }
     }
 
+    /// Newton's method from `x` (or from `predicted`, after a vessel move) with the natural
+    /// monotonicity line search, until the residual is below the tolerance (or at the
+    /// rounding floor, [`Self::at_floor`]); `jacobian` holds the converged state's
+    /// factorisation on entry and the last iterate's Jacobian on return.
     fn newton(
         &mut self,
-        mut x: Vec<f64>,
+        x: Vec<f64>,
         predicted: Option<Vec<f64>>,
         jacobian: &mut BandedMatrix,
         scratch: &mut [BandedMatrix; 2],
@@ -606,136 +802,214 @@ impl Equilibrium {
         let settings = self.system.settings;
         let n = self.system.unknowns.len();
         let [spare, third] = scratch;
-        let mut iterations = 0;
         let mut step = vec![0.0; n];
-        let mut trial_step = vec![0.0; n];
         // `trial_step` holds the simplified Newton correction at x (with the previous
-        // iterate's factorisation), from the chord step or the line search.
-        let mut simplified = false;
-        // After a vessel move: from the prediction, try one chord step with the converged
-        // state's factorisation (made by the predictor) before factoring anew.
-        let mut eval = match predicted {
-            Some(p) => match self.evaluate(&p, Some(spare)) {
-                Ok(e) => {
-                    x = p;
-                    match self.chord_step(&x, &e, jacobian, third, &mut step, &mut trial_step) {
-                        Some((next, t)) => {
-                            x = next;
-                            iterations = 1;
-                            simplified = true;
-                            std::mem::swap(jacobian, third);
-                            t
-                        }
-                        None => {
-                            std::mem::swap(jacobian, spare);
-                            e
-                        }
-                    }
-                }
-                Err(_) => self.evaluate(&x, Some(jacobian))?,
-            },
-            None => self.evaluate(&x, Some(jacobian))?,
-        };
+        // iterate's factorisation), from the chord step or the line search; `simplified`
+        // says whether it does.
+        let mut trial_step = vec![0.0; n];
+        let (mut x, mut eval, mut iterations, mut simplified) = self.first_iterate(
+            x,
+            predicted,
+            jacobian,
+            spare,
+            third,
+            &mut step,
+            &mut trial_step,
+        )?;
         // The last element force change of a Newton correction at the rounding floor [-].
         let mut floor_change = f64::INFINITY;
-        let outcome = loop {
+        loop {
             let (residual, _) = self.residual_norm(&eval);
             let floor = eval.rounding_floor / eval.force_scale;
             let mut step_ready = false;
             if residual <= settings.tolerance.max(floor) {
-                // Below the tolerance: converged. At the rounding floor above it, the node
-                // residuals no longer bound the error: along a long chain of stiff segments
-                // each node's imbalance is at the floor, but the element forces are off by
-                // their sum. Converged there only once the Newton correction at x changes no
-                // element's end forces by more than the tolerance (relative to the force
-                // scale), or stops shrinking (then it is rounding as well).
-                // (The simplified correction at x, if at hand, saves a factorisation; it agrees
-                // with Newton's to first order.)
-                let converged = residual <= settings.tolerance || n == 0 || {
-                    let correction = if simplified {
-                        &trial_step
-                    } else {
-                        if let Err(e) = self.newton_step(&x, &eval, jacobian, &mut step) {
-                            break Err(e);
-                        }
-                        step_ready = true;
-                        &step
-                    };
-                    let change = self.element_force_change(&eval, correction) / eval.force_scale;
-                    let done = change <= settings.tolerance || change > 0.5 * floor_change;
-                    floor_change = change;
-                    done
-                };
+                let converged = residual <= settings.tolerance
+                    || n == 0
+                    || self.at_floor(
+                        &x,
+                        &eval,
+                        simplified.then_some(&trial_step[..]),
+                        jacobian,
+                        &mut step,
+                        &mut step_ready,
+                        &mut floor_change,
+                    )?;
                 if converged {
                     self.accept(&x, &eval);
-                    if n > 0 {
-                        self.converged = Some((self.positions.clone(), eval.elements.clone()));
-                        self.resting = eval.resting.clone();
-                    }
-                    break self.finish(eval, iterations, residual);
+                    self.keep_converged(&eval);
+                    return self.finish(eval, iterations, residual);
                 }
             }
             if iterations >= settings.max_iterations {
-                break Err(self.no_convergence(&eval, iterations));
+                return Err(self.no_convergence(&eval, iterations));
             }
             iterations += 1;
             if !step_ready {
-                if let Err(e) = self.newton_step(&x, &eval, jacobian, &mut step) {
-                    break Err(e);
-                }
+                self.newton_step(&x, &eval, jacobian, &mut step)?;
             }
-            let step_norm = norm(&step);
-            let mut alpha = self.length_step_limit(&x, &step);
-            // A node near the seabed (within NEAR_SEABED of the depth) that the step would
-            // take below it: the step is cut where the first one lands, and the trials are
-            // projected onto the seabed for nodes near it. A node far above it is left to the
-            // line search (a Newton step from a poor start often overshoots the seabed by far;
-            // cutting there would cost a full evaluation of a far trial), until it comes near.
-            let seabed = -self.system.environment.depth;
-            let near = seabed + NEAR_SEABED * self.system.environment.depth;
-            for &c in &self.contact_columns {
-                if step[c] < 0.0 && x[c] > seabed && x[c] <= near && x[c] + step[c] < seabed {
-                    alpha = alpha.min((x[c] - seabed) / -step[c]);
-                }
-            }
-            let mut accepted = None;
-            let mut last_error = None;
-            for _ in 0..30 {
-                let mut trial: Vec<f64> = x.iter().zip(&step).map(|(a, d)| a + alpha * d).collect();
-                self.project_near(&x, &mut trial);
-                match self.evaluate(&trial, Some(spare)) {
-                    Ok(t) => {
-                        // Natural monotonicity test (Deuflhard): the trial residual, mapped
-                        // through this iterate's Jacobian, must give a shorter Newton step.
-                        for (s, r) in trial_step.iter_mut().zip(&t.residual) {
-                            *s = -r;
-                        }
-                        let solved = jacobian.solve(&mut trial_step).is_ok();
-                        let shorter =
-                            solved && norm(&trial_step) <= (1.0 - alpha / 2.0) * step_norm;
-                        let floor = t.rounding_floor / t.force_scale;
-                        if shorter || self.residual_norm(&t).0 <= settings.tolerance.max(floor) {
-                            simplified = solved;
-                            accepted = Some((trial, t));
-                            break;
-                        }
-                    }
-                    Err(e) => last_error = Some(e),
-                }
-                alpha *= 0.5;
-            }
-            let Some((trial, trial_eval)) = accepted else {
-                if let Some(e) = last_error {
-                    break Err(self.diagnose(&eval, e));
-                }
-                break Err(self.no_convergence(&eval, iterations));
-            };
+            let (trial, trial_eval, solved) = self.line_search(
+                &x,
+                &eval,
+                &step,
+                jacobian,
+                spare,
+                &mut trial_step,
+                iterations,
+            )?;
+            simplified = solved;
             x = trial;
             eval = trial_eval;
             std::mem::swap(jacobian, spare);
             self.accept(&x, &eval);
+        }
+    }
+
+    /// Keeps the state of the converged evaluation `eval` (in the last converged state's
+    /// arrays, without allocating); its Jacobian, the iteration's last, goes in when the solve
+    /// returns.
+    fn keep_converged(&mut self, eval: &Evaluation) {
+        match &mut self.converged {
+            Some(c) => {
+                c.positions.clone_from(&self.positions);
+                c.elements.clone_from(&eval.elements);
+                c.resting.clone_from(&eval.resting);
+            }
+            None => {
+                self.converged = Some(Converged {
+                    positions: self.positions.clone(),
+                    elements: eval.elements.clone(),
+                    resting: eval.resting.clone(),
+                    jacobian: BandedMatrix::new(0, 0, 0),
+                })
+            }
+        }
+    }
+
+    /// The first iterate of [`newton`](Self::newton): after a vessel move, the prediction,
+    /// and from there one chord step with the converged state's factorisation (made by the
+    /// predictor) if it passes the monotonicity test; otherwise `x`. Returns the iterate, its
+    /// evaluation (its Jacobian in `jacobian`), the iterations taken and whether
+    /// `trial_step` holds the simplified correction there.
+    #[allow(clippy::too_many_arguments)] // the iteration's work arrays
+    fn first_iterate(
+        &mut self,
+        x: Vec<f64>,
+        predicted: Option<Vec<f64>>,
+        jacobian: &mut BandedMatrix,
+        spare: &mut BandedMatrix,
+        third: &mut BandedMatrix,
+        step: &mut [f64],
+        trial_step: &mut [f64],
+    ) -> Result<(Vec<f64>, Evaluation, usize, bool), SolveError> {
+        let Some(p) = predicted else {
+            let eval = self.evaluate(&x, Some(jacobian))?;
+            return Ok((x, eval, 0, false));
         };
-        outcome
+        let Ok(e) = self.evaluate(&p, Some(spare)) else {
+            let eval = self.evaluate(&x, Some(jacobian))?;
+            return Ok((x, eval, 0, false));
+        };
+        match self.chord_step(&p, &e, jacobian, third, step, trial_step) {
+            Some((next, t)) => {
+                std::mem::swap(jacobian, third);
+                Ok((next, t, 1, true))
+            }
+            None => {
+                std::mem::swap(jacobian, spare);
+                Ok((p, e, 0, false))
+            }
+        }
+    }
+
+    /// Below the tolerance: converged. At the rounding floor above it, the node residuals no
+    /// longer bound the error: along a long chain of stiff segments each node's imbalance is
+    /// at the floor, but the element forces are off by their sum. Converged there only once
+    /// the Newton correction at x changes no element's end forces by more than the tolerance
+    /// (relative to the force scale), or stops shrinking (then it is rounding as well). The
+    /// simplified correction at x (`simplified`), if at hand, saves a factorisation; it agrees
+    /// with Newton's to first order. Otherwise the Newton step goes into `step` and
+    /// `step_ready` says so.
+    #[allow(clippy::too_many_arguments)] // the iteration's work arrays
+    fn at_floor(
+        &self,
+        x: &[f64],
+        eval: &Evaluation,
+        simplified: Option<&[f64]>,
+        jacobian: &mut BandedMatrix,
+        step: &mut [f64],
+        step_ready: &mut bool,
+        floor_change: &mut f64,
+    ) -> Result<bool, SolveError> {
+        let correction = match simplified {
+            Some(trial_step) => trial_step,
+            None => {
+                self.newton_step(x, eval, jacobian, step)?;
+                *step_ready = true;
+                &*step
+            }
+        };
+        let tolerance = self.system.settings.tolerance;
+        let change = self.element_force_change(eval, correction) / eval.force_scale;
+        let done = change <= tolerance || change > 0.5 * *floor_change;
+        *floor_change = change;
+        Ok(done)
+    }
+
+    /// The backtracking line search along the Newton `step` from `x`: the first trial (of
+    /// at most 30, halving) that passes the natural monotonicity test (Deuflhard: the trial
+    /// residual, mapped through this iterate's Jacobian, gives a shorter Newton step) or
+    /// converges. Returns the trial, its evaluation (its Jacobian in `spare`) and whether
+    /// `trial_step` holds its simplified correction.
+    #[allow(clippy::too_many_arguments)] // the iteration's work arrays
+    fn line_search(
+        &self,
+        x: &[f64],
+        eval: &Evaluation,
+        step: &[f64],
+        jacobian: &BandedMatrix,
+        spare: &mut BandedMatrix,
+        trial_step: &mut [f64],
+        iterations: usize,
+    ) -> Result<(Vec<f64>, Evaluation, bool), SolveError> {
+        let tolerance = self.system.settings.tolerance;
+        let step_norm = norm(step);
+        let mut alpha = self.length_step_limit(x, step);
+        // A node near the seabed (within NEAR_SEABED of the depth) that the step would take
+        // below it: the step is cut where the first one lands, and the trials are projected
+        // onto the seabed for nodes near it. A node far above it is left to the line search (a
+        // Newton step from a poor start often overshoots the seabed by far; cutting there
+        // would cost a full evaluation of a far trial), until it comes near.
+        let seabed = -self.system.environment.depth;
+        let near = seabed + NEAR_SEABED * self.system.environment.depth;
+        for &c in &self.contact_columns {
+            if step[c] < 0.0 && x[c] > seabed && x[c] <= near && x[c] + step[c] < seabed {
+                alpha = alpha.min((x[c] - seabed) / -step[c]);
+            }
+        }
+        let mut last_error = None;
+        for _ in 0..30 {
+            let mut trial: Vec<f64> = x.iter().zip(step).map(|(a, d)| a + alpha * d).collect();
+            self.project_near(x, &mut trial);
+            match self.evaluate(&trial, Some(spare)) {
+                Ok(t) => {
+                    for (s, r) in trial_step.iter_mut().zip(&t.residual) {
+                        *s = -r;
+                    }
+                    let solved = jacobian.solve(trial_step).is_ok();
+                    let shorter = solved && norm(trial_step) <= (1.0 - alpha / 2.0) * step_norm;
+                    let floor = t.rounding_floor / t.force_scale;
+                    if shorter || self.residual_norm(&t).0 <= tolerance.max(floor) {
+                        return Ok((trial, t, solved));
+                    }
+                }
+                Err(e) => last_error = Some(e),
+            }
+            alpha *= 0.5;
+        }
+        Err(match last_error {
+            Some(e) => self.diagnose(eval, e),
+            None => self.no_convergence(eval, iterations),
+        })
     }
 
     /// Pseudo-transient continuation (Kelley and Keyes 1998), the fallback when Newton from
@@ -769,12 +1043,11 @@ impl Equilibrium {
             let damping = eval.force_scale / depth / tau;
             for (node, columns) in self.layout.position_column.iter().enumerate() {
                 for (a, column) in columns.iter().enumerate() {
-                    let (Some(c), Some(row)) = (column, self.layout.equation_row[node][a]) else {
+                    let (Some(c), Some(row)) =
+                        (column, self.layout.element_row(&eval.resting, node, a))
+                    else {
                         continue;
                     };
-                    if a == 2 && resting(&eval.resting, node) {
-                        continue;
-                    }
                     let added = jacobian.add(row, *c, -damping);
                     debug_assert!(added.is_ok(), "{added:?}");
                 }
@@ -909,6 +1182,7 @@ impl Equilibrium {
     /// The largest change of any element's end forces (H, V, H_A, V_A) that the correction
     /// `step` (in column order) would make, to first order through the element sensitivities
     /// at `eval`, plus the tension times the horizontal rotation of the element [N].
+    #[allow(non_snake_case)] // dL: d/dL
     fn element_force_change(&self, eval: &Evaluation, step: &[f64]) -> f64 {
         let layout = &self.layout;
         let moved = |node: usize| -> [f64; 3] {
@@ -991,11 +1265,14 @@ impl Equilibrium {
     /// theorem on the converged equations), using the Jacobian assembled there. `None` if
     /// nothing moved or there is no converged state to predict from.
     fn predict(&mut self, x: &[f64]) -> Option<Vec<f64>> {
-        let (previous, states) = self.converged.as_ref()?;
+        if x.is_empty() {
+            return None;
+        }
+        let converged = self.converged.as_ref()?;
         let moved: Vec<[f64; 3]> = self
             .positions
             .iter()
-            .zip(previous)
+            .zip(&converged.positions)
             .map(|(p, q)| [p[0] - q[0], p[1] - q[1], p[2] - q[2]])
             .collect();
         if moved.iter().all(|d| d == &[0.0; 3]) {
@@ -1007,27 +1284,28 @@ impl Equilibrium {
             if df == [0.0; 3] && da == [0.0; 3] {
                 continue;
             }
-            let state = &states[i];
+            let state = &converged.elements[i];
             let props = LineProperties {
                 L: state.L,
                 ..e.properties
             };
             let g = state.force_gradients(&props);
-            for (row_node, block) in [(e.fairlead, &g.fairlead), (e.anchor, &g.anchor)] {
-                for (a, row) in block.iter().enumerate() {
-                    if a == 2 && self::resting(&self.resting, row_node) {
-                        continue; // its contact row does not depend on the vessel
-                    }
-                    if let Some(r) = self.layout.equation_row[row_node][a] {
-                        rhs[r] -= (0..3).map(|b| row[b] * (df[b] - da[b])).sum::<f64>();
+            // The fairlead's block times its motion plus the anchor's (negated): one product
+            // with the relative motion per row end.
+            let d = [0, 1, 2].map(|b| df[b] - da[b]);
+            g.for_each_end(e, |end| {
+                for (a, entries) in end.block.iter().enumerate() {
+                    if let Some(r) = self.layout.element_row(&converged.resting, end.row, a) {
+                        rhs[r] -= (0..3).map(|b| entries[b] * d[b]).sum::<f64>();
                     }
                 }
-            }
+            });
         }
-        if !self.jacobian.is_factored() {
-            self.jacobian.factor().ok()?;
+        let converged = self.converged.as_mut()?;
+        if !converged.jacobian.is_factored() {
+            converged.jacobian.factor().ok()?;
         }
-        self.jacobian.solve(&mut rhs).ok()?;
+        converged.jacobian.solve(&mut rhs).ok()?;
         let alpha = self.length_step_limit(x, &rhs);
         let mut predicted: Vec<f64> = x.iter().zip(&rhs).map(|(a, d)| a + alpha * d).collect();
         self.project(&mut predicted);
@@ -1557,7 +1835,10 @@ fn norm(v: &[f64]) -> f64 {
 
 /// Adds one element's contribution to the Jacobian of the node force balances:
 /// d(line force on its end nodes)/d(end positions, length), by the chain rule through the
-/// element's end-force sensitivities and the direction psi (Eqs. 12-16).
+/// element's end-force sensitivities and the direction psi (Eqs. 12-16): the element's ends as
+/// [`ForceGradients::for_each_end`] walks them, written out here with the blocks copied, as
+/// the Newton iteration's hot loop (the closure walk measured 5-10 % slower on the chains).
+#[allow(non_snake_case)] // dL: d/dL
 fn add_element_jacobian(
     jacobian: &mut BandedMatrix,
     layout: &Layout,
@@ -1579,12 +1860,10 @@ fn add_element_jacobian(
         (e.anchor, &anchor_block, &length_anchor),
     ] {
         for a in 0..3 {
-            let Some(r) = layout.equation_row[row_node][a] else {
+            // (A resting node's Z row is the contact row, added by `assemble`.)
+            let Some(r) = layout.element_row(resting, row_node, a) else {
                 continue;
             };
-            if a == 2 && self::resting(resting, row_node) {
-                continue; // the contact row, added by `assemble`
-            }
             // The band was sized from these same entries (Layout::new), so `add` cannot
             // fail; were it to, Newton would stall and report, never return a wrong answer.
             let mut add = |c: usize, value: f64| {
@@ -1600,13 +1879,9 @@ fn add_element_jacobian(
                     _ => value,
                 };
                 for (node, sign) in [(e.fairlead, 1.0), (e.anchor, -1.0)] {
-                    let Some(c) = layout.position_column[node][b] else {
-                        continue;
-                    };
-                    if b == 2 && !value.is_finite() && self::resting(resting, node) {
-                        continue; // times a zero step
+                    if let Some(c) = layout.jacobian_column(resting, node, b, value) {
+                        add(c, sign * value);
                     }
-                    add(c, sign * value);
                 }
             }
             if let Some(c) = layout.length_column[index] {
