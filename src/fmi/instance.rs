@@ -156,14 +156,18 @@ impl Instance {
         }
         let mut logger = logger;
         // The deck's warnings, as `msqs fmu` and `msqs solve` print them: status fmi2OK (the
-        // instance is usable), category logWarning, whatever the debug logging says, so that
-        // the master's log shows what the model may not be doing as the deck's author meant.
-        for warning in &warnings {
-            logger(
-                Status::Ok,
-                DECK_WARNING_CATEGORY,
-                &format!("{}: {warning}", options.deck_file),
-            );
+        // instance is usable), category logWarning. A message with status fmi2OK is debug
+        // logging in FMI 2.0, so only with loggingOn: a master that did not ask for it may
+        // not be ready for a logger call at fmi2Instantiate (fmpy 0.3.32's default callbacks
+        // forward to the Python logger registered last in the process, which may be freed).
+        if logging_on {
+            for warning in &warnings {
+                logger(
+                    Status::Ok,
+                    DECK_WARNING_CATEGORY,
+                    &format!("{}: {warning}", options.deck_file),
+                );
+            }
         }
         Ok(Instance {
             name: name.to_string(),

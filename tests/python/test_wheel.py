@@ -141,7 +141,8 @@ from fmpy import simulate_fmu
 messages = []
 def logger(environment, instance, status, category, message):
     messages.append((status, category.decode(), message.decode()))
-simulate_fmu(sys.argv[1], stop_time=0.1, output_interval=0.1, logger=logger)
+simulate_fmu(sys.argv[1], stop_time=0.1, output_interval=0.1, logger=logger,
+             debug_logging=sys.argv[2] == "on")
 print(json.dumps(messages))
 """
 
@@ -153,7 +154,9 @@ def test_deck_warnings_in_the_output_and_the_fmu_log(user):
     assert "warned.dat: deck line 18, column 1: warning: option 'wave_kinematics'" \
         in result.stderr, result.stderr
     assert "1 deck warning" in result.stdout, result.stdout
-    messages = json.loads(user([user.python, "-c", LOGGED, "warned.fmu"]).stdout.splitlines()[-1])
+    quiet = json.loads(user([user.python, "-c", LOGGED, "warned.fmu", "off"]).stdout.splitlines()[-1])
+    assert not [m for m in quiet if "wave_kinematics" in m[2]], "only with debug logging on"
+    messages = json.loads(user([user.python, "-c", LOGGED, "warned.fmu", "on"]).stdout.splitlines()[-1])
     deck_warnings = [m for m in messages if "wave_kinematics" in m[2]]
     assert len(deck_warnings) == 1, messages
     status, category, message = deck_warnings[0]
