@@ -41,7 +41,7 @@ def test_the_tools_are_not_there(user):
         assert result.returncode != 0, f"{name} ran in the clean environment"
     where = user(["sh", "-c", "command -v msqs"]).stdout.strip()
     assert "/venv/bin/msqs" in where, where
-    assert not list(user.work.iterdir()), "the working folder starts empty"
+    assert REPO not in user.work.parents, "the working folder is outside the repository"
 
 
 def test_tag_size_and_auditwheel(wheel):
